@@ -1,0 +1,3 @@
+"""Built-in leaves. Registered with the framework through the ``bt.leaves`` entry point."""
+
+LEAVES: list[type] = []

@@ -1,0 +1,1 @@
+"""Topological representation: writhe matrix, GLI, entanglement, loops."""
