@@ -1,0 +1,1 @@
+"""Arm kinematics and control: pinocchio model, IK, nullspace avoidance, evasion, safety check."""

@@ -1,0 +1,191 @@
+"""Obstacle-avoidance costs, nullspace control (seed eq. (3)) and the evasive manoeuvre (seed eq. (4)).
+
+Two costs are offered, both to be *minimised*:
+
+* ``SeedDistanceCost`` is the seed's eq. (2) with its sign made explicit: ``C = -sum_j sum_i |f_i(q) - o_j|^2``
+  over skeleton points ``f_i``. Its gradient grows with distance, so it pushes far links hardest and barely
+  cares about the link that is about to touch the sphere; it is provided for comparison.
+* ``RepulsiveCost`` (default) is a better-conditioned FIRAS-style barrier on the clearance
+  ``d = |f_i - o_j| - r_j - rho_i`` (sphere radius r_j, link radius rho_i):
+  ``C = sum 0.5 * (1/d - 1/d0)^2`` for ``d < d0`` and 0 otherwise. It is zero far away and dominated by
+  the closest point pair, which is where the danger is.
+
+Eq. (4) of the seed, ``dq = -beta J^+ J grad C + alpha (1 - J^+ J) J^+ dx``, has a secondary term that is
+identically zero, because ``(1 - J^+ J) J^+ = J^+ - J^+ J J^+ = 0`` for the Moore-Penrose inverse. We keep
+its intent (cost primary, goal secondary) with the task-priority form: the primary task is the cost
+decrease along ``g = grad C`` (a 1-row task with Jacobian ``g^T``), and the goal task is executed in the
+nullspace of that row, ``(1 - g g^T/|g|^2)``, so to first order it never raises the cost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from skills.control.ik import damped_pseudoinverse
+from skills.control.model import ArmModel
+
+
+def _spheres(centres_world: np.ndarray, radii: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    centres = np.atleast_2d(np.asarray(centres_world, float))
+    if centres.shape[-1] != 3:
+        raise ValueError(f"sphere centres must have shape (k, 3), got {centres.shape}")
+    r = np.broadcast_to(np.asarray(radii, float), (len(centres),)).copy()
+    if np.any(r < 0):
+        raise ValueError("sphere radii must be >= 0 m")
+    return centres, r
+
+
+@dataclass
+class RepulsiveCost:
+    """Barrier cost on link-to-sphere clearance.
+
+    Attributes:
+        influence_distance: Clearance ``d0`` (m) beyond which a pair contributes nothing.
+        spacing: Point spacing (m) along the skeleton.
+        min_clearance: Clearance floor (m) that keeps the barrier finite when in contact.
+    """
+
+    influence_distance: float = 0.25
+    spacing: float = 0.04
+    min_clearance: float = 0.005
+
+    def value_and_gradient(
+        self, model: ArmModel, q: np.ndarray, centres_world: np.ndarray, radii: np.ndarray | float
+    ) -> tuple[float, np.ndarray]:
+        """Cost (dimensionless, 1/m^2) and its gradient with respect to q (per rad)."""
+        if self.influence_distance <= 0:
+            raise ValueError("influence_distance must be > 0 m")
+        centres, r = _spheres(centres_world, radii)
+        points, link_radii, jacobians = model.skeleton_points_with_jacobians(q, self.spacing)
+        diff = points[:, None, :] - centres[None, :, :]
+        dist = np.linalg.norm(diff, axis=2)
+        clearance = np.maximum(dist - r[None, :] - link_radii[:, None], self.min_clearance)
+        active = clearance < self.influence_distance
+        if not np.any(active):
+            return 0.0, np.zeros(model.nq)
+        inv = 1.0 / clearance - 1.0 / self.influence_distance
+        value = float(0.5 * np.sum(np.where(active, inv**2, 0.0)))
+        # dC/dd = -(1/d - 1/d0) / d^2 ; dd/dp = unit(p - o)
+        dcost_dd = np.where(active, -inv / clearance**2, 0.0)
+        unit = diff / np.maximum(dist[:, :, None], 1e-9)
+        dcost_dp = np.einsum("ij,ijk->ik", dcost_dd, unit)
+        gradient = np.einsum("ik,ikn->n", dcost_dp, jacobians)
+        return value, gradient
+
+    def min_clearance_to(
+        self, model: ArmModel, q: np.ndarray, centres_world: np.ndarray, radii: np.ndarray | float
+    ) -> float:
+        """Smallest link-surface to sphere-surface distance (m)."""
+        centres, r = _spheres(centres_world, radii)
+        points, link_radii, _ = model.skeleton_points(q, self.spacing)
+        dist = np.linalg.norm(points[:, None, :] - centres[None, :, :], axis=2)
+        return float(np.min(dist - r[None, :] - link_radii[:, None]))
+
+
+@dataclass
+class SeedDistanceCost:
+    """The seed's eq. (2) negated: ``C = -sum_j sum_i |f_i(q) - o_j|^2`` (m^2), minimised.
+
+    Attributes:
+        spacing: Point spacing (m) along the skeleton; the seed used joint positions only.
+    """
+
+    spacing: float = 0.1
+
+    def value_and_gradient(
+        self, model: ArmModel, q: np.ndarray, centres_world: np.ndarray, radii: np.ndarray | float
+    ) -> tuple[float, np.ndarray]:
+        """Cost (m^2) and gradient (m^2/rad); radii are ignored as in the seed."""
+        centres, _ = _spheres(centres_world, radii)
+        points, _, jacobians = model.skeleton_points_with_jacobians(q, self.spacing)
+        diff = points[:, None, :] - centres[None, :, :]
+        value = -float(np.sum(diff**2))
+        dcost_dp = -2.0 * diff.sum(axis=1)
+        return value, np.einsum("ik,ikn->n", dcost_dp, jacobians)
+
+
+def _position_task(
+    model: ArmModel, q: np.ndarray, goal_position_world: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    J = model.ee_jacobian_world(q)[:3]
+    error = np.asarray(goal_position_world, float) - model.transform_ee_to_world(q)[:3, 3]
+    return J, error
+
+
+def nullspace_step(
+    model: ArmModel,
+    q: np.ndarray,
+    task_jacobian: np.ndarray,
+    task_error: np.ndarray,
+    cost_gradient: np.ndarray,
+    *,
+    alpha: float = 1.0,
+    beta: float = 0.05,
+    max_nullspace_step: float = 0.02,
+    damping: float = 1e-3,
+) -> np.ndarray:
+    """Seed eq. (3): ``dq = alpha J^+ e - beta (1 - J^+ J) grad C`` (rad per control step).
+
+    The task (any rows: position, pose) is primary; descending the cost happens only in its nullspace.
+    The nullspace term is scaled down so that no joint moves more than ``max_nullspace_step`` (rad): a
+    barrier gradient spans orders of magnitude and would otherwise need a different ``beta`` per scene.
+    """
+    del model, q
+    J_pinv = damped_pseudoinverse(task_jacobian, damping)
+    projector = np.eye(task_jacobian.shape[1]) - J_pinv @ task_jacobian
+    secondary = -beta * projector @ cost_gradient
+    peak = float(np.max(np.abs(secondary))) if secondary.size else 0.0
+    if peak > max_nullspace_step:
+        secondary *= max_nullspace_step / peak
+    return alpha * J_pinv @ task_error + secondary
+
+
+def evasive_step(
+    task_jacobian: np.ndarray,
+    task_error: np.ndarray,
+    cost_gradient: np.ndarray,
+    *,
+    alpha: float = 0.5,
+    beta: float = 0.3,
+    max_joint_step: float = 0.05,
+    damping: float = 1e-3,
+) -> np.ndarray:
+    """Evasion with the cost primary and the goal secondary (intent of seed eq. (4); see module doc).
+
+    ``dq = -beta * g / |g| * max_joint_step + alpha * (1 - g g^T / |g|^2) J^+ e``, scaled so that no joint
+    moves more than ``max_joint_step`` (rad). The primary term moves along the steepest cost descent at a
+    fixed joint-space speed; the goal term is projected so that it does not change the cost to first order.
+
+    Args:
+        task_jacobian: Goal-task Jacobian (m x n).
+        task_error: Goal-task error (m,).
+        cost_gradient: Gradient of the avoidance cost (n,).
+        alpha: Goal gain.
+        beta: Primary gain (fraction of ``max_joint_step`` spent on evasion).
+        max_joint_step: Per-joint step bound (rad).
+        damping: Pseudoinverse damping.
+
+    Returns:
+        Joint step (rad).
+    """
+    g = np.asarray(cost_gradient, float)
+    n = task_jacobian.shape[1]
+    goal_step = alpha * damped_pseudoinverse(task_jacobian, damping) @ task_error
+    g_norm = float(np.linalg.norm(g))
+    if g_norm < 1e-12:
+        dq = goal_step
+    else:
+        g_unit = g / g_norm
+        primary = -beta * max_joint_step * g_unit / max(np.max(np.abs(g_unit)), 1e-12)
+        dq = primary + (np.eye(n) - np.outer(g_unit, g_unit)) @ goal_step
+    peak = float(np.max(np.abs(dq)))
+    return dq * (max_joint_step / peak) if peak > max_joint_step else dq
+
+
+def position_task(
+    model: ArmModel, q: np.ndarray, goal_position_world: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Translational task Jacobian (3 x n, world axes) and error (m) towards a goal position."""
+    return _position_task(model, q, goal_position_world)
