@@ -1,3 +1,5 @@
 """Built-in leaves. Registered with the framework through the ``bt.leaves`` entry point."""
 
-LEAVES: list[type] = []
+from behaviours.generic import GENERIC_LEAVES
+
+LEAVES: list[type] = [*GENERIC_LEAVES]

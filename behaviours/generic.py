@@ -1,0 +1,168 @@
+"""Generic leaves for authoring and testing trees: waiting, blackboard access, logging, fixed results."""
+
+from __future__ import annotations
+
+import enum
+import operator
+from typing import Any
+
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
+
+from bt.clock import SimClock
+
+
+class Comparison(str, enum.Enum):
+    """How CheckBlackboard compares a value with the expected one."""
+
+    EQ = "eq"
+    NE = "ne"
+    LT = "lt"
+    LE = "le"
+    GT = "gt"
+    GE = "ge"
+
+
+_OPERATORS = {
+    Comparison.EQ: operator.eq,
+    Comparison.NE: operator.ne,
+    Comparison.LT: operator.lt,
+    Comparison.LE: operator.le,
+    Comparison.GT: operator.gt,
+    Comparison.GE: operator.ge,
+}
+
+
+class LogLevel(str, enum.Enum):
+    """Severity of a Log message."""
+
+    DEBUG = "debug"
+    INFO = "info"
+    WARNING = "warning"
+    ERROR = "error"
+
+
+def _clock_from(kwargs: dict[str, Any], name: str) -> SimClock:
+    clock = kwargs.get("clock")
+    if not isinstance(clock, SimClock):
+        raise RuntimeError(f"{name}: needs the runner's sim clock (setup(clock=SimClock))")
+    return clock
+
+
+class Wait(BehaviourWithPorts, register=False):
+    """Return RUNNING for `duration` sim seconds, then SUCCESS."""
+
+    INPUT_PORTS = {"duration": PortInformation(float, required=True, description="sim seconds to wait")}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def __init__(self, name: str = "Wait", **kwargs: Any) -> None:
+        super().__init__(name=name, **kwargs)
+        self.clock: SimClock | None = None
+        self.until = 0.0
+
+    def setup(self, **kwargs: Any) -> None:
+        self.clock = _clock_from(kwargs, self.name)
+
+    def initialise(self) -> None:
+        assert self.clock is not None
+        self.until = self.clock.now + self.get_input("duration")
+
+    def update(self) -> Status:
+        assert self.clock is not None
+        remaining = self.until - self.clock.now
+        if remaining <= 1e-9:
+            self.feedback_message = ""
+            return Status.SUCCESS
+        self.feedback_message = f"{remaining:.2f} s left"
+        return Status.RUNNING
+
+
+class SetBlackboard(BehaviourWithPorts, register=False):
+    """Write `value` to the key bound to the output port `key`, then SUCCESS."""
+
+    INPUT_PORTS = {"value": PortInformation(object, required=True, description="the value to write")}
+    OUTPUT_PORTS = {"key": PortInformation(object, required=True, description="where to write it ({key})")}
+
+    def update(self) -> Status:
+        self._set_output("key", self.get_input("value"))
+        return Status.SUCCESS
+
+
+class CheckBlackboard(BehaviourWithPorts, register=False):
+    """SUCCESS when `value` compares true with `expected`; FAILURE (or RUNNING with wait) otherwise."""
+
+    INPUT_PORTS = {
+        "value": PortInformation(object, required=True, description="the value to check (usually a {key})"),
+        "expected": PortInformation(object, required=True, description="what to compare it with"),
+        "operator": PortInformation(Comparison, required=False, default_value=Comparison.EQ,
+                                    description="eq | ne | lt | le | gt | ge"),
+        "wait": PortInformation(bool, required=False, default_value=False,
+                                description="return RUNNING instead of FAILURE until the check holds"),
+    }
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        waiting = Status.RUNNING if self.get_input("wait") else Status.FAILURE
+        try:
+            value = self.get_input("value")
+        except NoDataAvailable:
+            self.feedback_message = "no value yet"
+            return waiting
+        expected = self.get_input("expected")
+        comparison = Comparison(self.get_input("operator"))
+        try:
+            holds = bool(_OPERATORS[comparison](value, expected))
+        except TypeError:
+            holds = False
+        self.feedback_message = f"{value!r} {comparison.value} {expected!r}: {holds}"
+        return Status.SUCCESS if holds else waiting
+
+
+class Log(BehaviourWithPorts, register=False):
+    """Log `message` (it also becomes the node's feedback in the trace), then SUCCESS."""
+
+    INPUT_PORTS = {
+        "message": PortInformation(str, required=True, description="the text"),
+        "level": PortInformation(LogLevel, required=False, default_value=LogLevel.INFO,
+                                 description="debug | info | warning | error"),
+    }
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        message = self.get_input("message")
+        getattr(self.logger, LogLevel(self.get_input("level")).value)(message)
+        self.feedback_message = message
+        return Status.SUCCESS
+
+
+class Succeed(BehaviourWithPorts, register=False):
+    """Return SUCCESS."""
+
+    INPUT_PORTS: dict[str, PortInformation] = {}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        return Status.SUCCESS
+
+
+class Fail(BehaviourWithPorts, register=False):
+    """Return FAILURE."""
+
+    INPUT_PORTS: dict[str, PortInformation] = {}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        return Status.FAILURE
+
+
+class Running(BehaviourWithPorts, register=False):
+    """Return RUNNING for ever (a placeholder, or something for a Timeout to cut)."""
+
+    INPUT_PORTS: dict[str, PortInformation] = {}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        return Status.RUNNING
+
+
+GENERIC_LEAVES: list[type] = [Wait, SetBlackboard, CheckBlackboard, Log, Succeed, Fail, Running]

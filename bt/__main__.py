@@ -1,0 +1,7 @@
+"""python -m bt"""
+
+import sys
+
+from bt.cli import main
+
+sys.exit(main())

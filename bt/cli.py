@@ -1,0 +1,337 @@
+"""The ``bt`` command: validate, run, show, leaves, trace.
+
+Exit codes: 0 every root succeeded (and the scene's criteria hold), 1 a root failed or time ran out,
+2 invalid input (errors printed as ``file:line:col: error: path: message``), 130/143 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import traceback
+from collections.abc import Sequence
+from typing import Any
+from xml.sax.saxutils import escape, quoteattr
+
+from bt.catalog import CONTROL
+from bt.errors import SpecErrors
+from bt.registry import PluginError, Registry, default_registry
+from bt.runner import EXIT_INVALID, Runner, RunResult
+from bt.spec import AgentSpec, Loader, Scenario
+from bt.types import type_name
+
+
+def _registry(args: argparse.Namespace) -> Registry:
+    return default_registry(getattr(args, "plugin", None) or ())
+
+
+def _load(loader: Loader, path: str) -> Scenario | list[AgentSpec]:
+    return loader.load(path)
+
+
+def _agents(loaded: Scenario | list[AgentSpec]) -> list[AgentSpec]:
+    return list(loaded.agents.values()) if isinstance(loaded, Scenario) else loaded
+
+
+# -- validate -------------------------------------------------------------------------------------------------
+def cmd_validate(args: argparse.Namespace) -> int:
+    registry = _registry(args)
+    failed = False
+    for path in args.files:
+        try:
+            loaded = _load(Loader(registry), path)
+        except SpecErrors as exc:
+            failed = True
+            for error in exc.errors:
+                print(error.format(), file=sys.stderr)
+            continue
+        agents = _agents(loaded)
+        nodes = sum(1 for a in agents for _ in a.root.walk())
+        kind = "scenario" if isinstance(loaded, Scenario) else "tree"
+        print(f"{path}: ok ({kind}, {len(agents)} agent{'s' if len(agents) != 1 else ''}, {nodes} nodes)")
+    return EXIT_INVALID if failed else 0
+
+
+# -- show -----------------------------------------------------------------------------------------------------
+def cmd_show(args: argparse.Namespace) -> int:
+    from bt.render import ascii_tree, dot_graph
+
+    agents = _agents(_load(Loader(_registry(args)), args.file))
+    if args.format == "ascii":
+        print("\n\n".join(ascii_tree(a) for a in agents))
+        return 0
+    dot = dot_graph(agents)
+    if args.format == "dot":
+        if args.output:
+            with open(args.output, "w", encoding="utf-8") as handle:
+                handle.write(dot + "\n")
+        else:
+            print(dot)
+        return 0
+    executable = shutil.which("dot")
+    if executable is None:
+        print("error: --format png needs Graphviz's 'dot' (apt-get install graphviz); "
+              "use --format dot to get the graph text", file=sys.stderr)
+        return EXIT_INVALID
+    output = args.output or os.path.splitext(os.path.basename(args.file))[0] + ".png"
+    subprocess.run([executable, "-Tpng", "-o", output], input=dot.encode(), check=True)
+    print(f"wrote {output}")
+    return 0
+
+
+# -- leaves ---------------------------------------------------------------------------------------------------
+def _control_dicts() -> list[dict[str, Any]]:
+    rows = []
+    for tag, definition in CONTROL.items():
+        rows.append({
+            "tag": tag,
+            "kind": definition.kind,
+            "summary": definition.doc,
+            "params": [
+                {"name": name, "type": type_name(p.type), "required": p.required,
+                 "default": None if p.required else _plain(p.default), "description": p.doc}
+                for name, p in definition.params.items()
+            ],
+        })
+    return rows
+
+
+def _plain(value: Any) -> Any:
+    if hasattr(value, "value") and hasattr(value, "name"):
+        return value.value
+    return value
+
+
+def cmd_leaves(args: argparse.Namespace) -> int:
+    registry = _registry(args)
+    leaves = registry.leaves()
+    fmt = "json" if args.json else args.format
+    if fmt == "json":
+        data: dict[str, Any] = {"leaves": [leaf.as_dict() for leaf in leaves]}
+        if args.all:
+            data["controls"] = _control_dicts()
+        print(json.dumps(data, indent=2, default=str))
+        return 0
+    if fmt == "xml":
+        print(_palette_xml(registry))
+        return 0
+    for leaf in leaves:
+        print(f"{leaf.tag}  -  {leaf.summary}")
+        for port in leaf.ports():
+            need = "required" if port.required else f"default {_plain(port.default)!r}"
+            if port.direction == "output":
+                need = "output"
+            arrow = "<-" if port.direction == "input" else "->"
+            text = f"    {arrow} {port.name}: {port.type} ({need})"
+            if port.description:
+                text += f"  {port.description}"
+            print(text)
+    if args.all:
+        print("\ncontrol nodes:")
+        for row in _control_dicts():
+            print(f"{row['tag']}  [{row['kind']}]  -  {row['summary']}")
+            for p in row["params"]:
+                need = "required" if p["required"] else f"default {p['default']!r}"
+                print(f"    {p['name']}: {p['type']} ({need})  {p['description']}")
+    return 0
+
+
+def _palette_xml(registry: Registry) -> str:
+    """A BehaviorTree.CPP/Groot ``TreeNodesModel`` palette of the registered leaves."""
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>', '<root BTCPP_format="4">', "  <TreeNodesModel>"]
+    for leaf in registry.leaves():
+        kind = "Condition" if getattr(leaf.cls, "KIND", "action") == "condition" else "Action"
+        lines.append(f"    <{kind} ID={quoteattr(leaf.tag)}>")
+        for port in leaf.ports():
+            element = "input_port" if port.direction == "input" else "output_port"
+            attrs = f"name={quoteattr(port.name)} type={quoteattr(port.type)}"
+            if port.default is not None:
+                attrs += f" default={quoteattr(str(_plain(port.default)))}"
+            lines.append(f"      <{element} {attrs}>{escape(port.description)}</{element}>")
+        if leaf.summary:
+            lines.append(f"      <MetadataFields><Metadata description={quoteattr(leaf.summary)}/></MetadataFields>")
+        lines.append(f"    </{kind}>")
+    lines += ["  </TreeNodesModel>", "</root>"]
+    return "\n".join(lines)
+
+
+# -- trace ----------------------------------------------------------------------------------------------------
+def cmd_trace(args: argparse.Namespace) -> int:
+    from bt.trace import TraceFormatError, format_timeline, read_trace
+
+    try:
+        records = read_trace(args.file)
+    except FileNotFoundError:
+        print(f"{args.file}: error: file not found", file=sys.stderr)
+        return EXIT_INVALID
+    except TraceFormatError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    print(format_timeline(records))
+    return 0
+
+
+# -- run ------------------------------------------------------------------------------------------------------
+class _StatusLine:
+    """A one-line live display on a terminal (nothing when stderr is not a terminal)."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled and sys.stderr.isatty()
+        self.last = 0.0
+        self.width = shutil.get_terminal_size((120, 20)).columns
+
+    def __call__(self, runner: Runner) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if now - self.last < 0.1:
+            return
+        self.last = now
+        active = " | ".join(f"{a}: {p.split('/')[-1] or '-'}" for a, p in runner.active_leaves().items())
+        text = f"t={runner.now:7.2f}s tick {runner.tick_count:<6d} {active}"
+        sys.stderr.write("\r" + text[: self.width - 1].ljust(self.width - 1))
+        sys.stderr.flush()
+
+    def clear(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\r" + " " * (self.width - 1) + "\r")
+            sys.stderr.flush()
+
+
+def _summary_table(result: RunResult) -> str:
+    lines = [f"{'agent':<16} {'root':<8}"]
+    for agent, status in result.roots.items():
+        lines.append(f"{agent:<16} {status:<8}")
+    lines.append(
+        f"exit: {result.exit_reason} after {result.ticks} ticks, {result.sim_time:.2f} s sim time, "
+        f"{result.wall_time:.2f} s wall ({result.realtime_factor:.1f}x real time)"
+    )
+    if result.criteria:
+        width = max(len(k) for k in result.criteria)
+        lines.append("criteria:")
+        for key, value in result.criteria.items():
+            shown = f"{value:.4g}" if isinstance(value, float) else str(value)
+            lines.append(f"  {key:<{width}}  {shown}")
+    if result.success is not None:
+        lines.append(f"success: {result.success}")
+    return "\n".join(lines)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    loader = Loader(_registry(args))
+    loaded = loader.load(args.file)
+    if not isinstance(loaded, Scenario):
+        print(f"{args.file}: error: 'bt run' takes a scenario file (with 'world' and 'agents'); "
+              "this is a tree file", file=sys.stderr)
+        return EXIT_INVALID
+    status = _StatusLine(not args.quiet)
+    runner = Runner(
+        loaded,
+        seed=args.seed,
+        gui=args.gui,
+        trace_path=args.trace,
+        record=args.record,
+        snapshot_dir=args.snapshot,
+        max_sim_time=args.max_sim_time,
+        on_tick=status,
+    )
+
+    def stop(signum: int, _frame: Any) -> None:
+        runner.request_stop("sigterm" if signum == signal.SIGTERM else "sigint")
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        runner.setup()
+        result = runner.run()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        status.clear()
+    if not args.quiet:
+        print(_summary_table(result))
+        if args.trace:
+            print(f"trace: {args.trace}")
+        if args.record:
+            print(f"video: {args.record}")
+    return result.exit_code
+
+
+# -- main -----------------------------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="bt", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show Python tracebacks of internal errors")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def plugin_arg(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
+                       help="also load leaves from this module or .py file (repeatable)")
+
+    p = sub.add_parser("validate", help="check scenario and tree files")
+    p.add_argument("files", nargs="+")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("run", help="run a scenario")
+    p.add_argument("file")
+    p.add_argument("--seed", type=int, default=None, help="override world.seed")
+    p.add_argument("--gui", action="store_true", help="pybullet GUI (needs a display)")
+    p.add_argument("--record", metavar="OUT.mp4", help="write a video of the run")
+    p.add_argument("--snapshot", metavar="DIR", help="write PNG frames to DIR")
+    p.add_argument("--trace", metavar="OUT.jsonl", help="write the JSON Lines trace")
+    p.add_argument("--max-sim-time", type=float, default=None, help="override world.max_sim_time (s)")
+    p.add_argument("--quiet", action="store_true", help="no status line and no summary")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("show", help="draw a tree")
+    p.add_argument("file")
+    p.add_argument("--format", choices=["ascii", "dot", "png"], default="ascii")
+    p.add_argument("--output", "-o", help="output file (dot, png)")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("leaves", help="list registered leaves and their ports")
+    p.add_argument("--json", action="store_true", help="same as --format json")
+    p.add_argument("--format", choices=["text", "json", "xml"], default="text",
+                   help="xml: a BehaviorTree.CPP/Groot TreeNodesModel palette")
+    p.add_argument("--all", action="store_true", help="include the built-in control nodes")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_leaves)
+
+    p = sub.add_parser("trace", help="print a trace's per-agent timeline")
+    p.add_argument("file")
+    p.set_defaults(func=cmd_trace)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except SpecErrors as exc:
+        for error in exc.errors:
+            print(error.format(), file=sys.stderr)
+        return EXIT_INVALID
+    except PluginError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:  # noqa: BLE001 - an internal error, reported without a traceback unless --debug
+        if args.debug:
+            traceback.print_exc()
+        else:
+            print(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)",
+                  file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

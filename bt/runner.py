@@ -1,0 +1,350 @@
+"""The lockstep runner: tick every agent's tree, resolve barriers, step physics, write the trace.
+
+One BT tick every ``1 / tick_hz`` sim seconds; between ticks the physics world steps
+``physics_hz / tick_hz`` times. The sim clock is the only time leaves and decorators see. Agents tick in
+the scenario's order, every tick, until every root has ended or ``max_sim_time`` has passed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from bt.build import AgentContext, BuiltTree, build_agent
+from bt.clock import SimClock
+from bt.spec import Scenario
+from bt.sync import BarrierHub, LocalBarrierHub
+from bt.trace import TraceWriter, versions
+
+EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_SIGINT, EXIT_SIGTERM = 0, 1, 2, 130, 143
+
+
+class NullWorld:
+    """The world of ``world: none``: no physics, a clock and a seeded random generator."""
+
+    def __init__(self, seed: int) -> None:
+        self.seed = seed
+        self.rng = np.random.default_rng(seed)
+        self.robots: dict[str, Any] = {}
+
+    def step(self, n: int = 1) -> None:
+        """Nothing to simulate."""
+
+    def criteria(self) -> dict[str, Any]:
+        return {}
+
+    def success(self) -> bool | None:
+        return None
+
+    def capture_frame_if_due(self) -> None:
+        """Nothing to record."""
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+@dataclass
+class RunResult:
+    """How a run ended."""
+
+    exit_code: int
+    exit_reason: str
+    roots: dict[str, str]
+    ticks: int
+    sim_time: float
+    wall_time: float
+    criteria: dict[str, Any] = field(default_factory=dict)
+    success: bool | None = None
+    errors: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+class Runner:
+    """Runs a validated scenario.
+
+    Args:
+        scenario: From :class:`bt.spec.Loader`.
+        seed: Overrides ``world.seed``.
+        gui: Open pybullet's GUI (needs a display).
+        trace_path: Write a JSON Lines trace here.
+        record: Write an mp4 of the run here (physics worlds).
+        snapshot_dir: Write PNG frames here (physics worlds).
+        hub: Barrier backend (default: in-process).
+        max_sim_time: Overrides ``world.max_sim_time``.
+        on_tick: Called after every tick with the runner (live status display).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        seed: int | None = None,
+        gui: bool = False,
+        trace_path: str | None = None,
+        record: str | None = None,
+        snapshot_dir: str | None = None,
+        hub: BarrierHub | None = None,
+        max_sim_time: float | None = None,
+        on_tick: Callable[[Runner], None] | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.seed = scenario.world.seed if seed is None else seed
+        self.gui = gui
+        self.trace_path = trace_path
+        self.record = record
+        self.snapshot_dir = snapshot_dir
+        self.hub = hub or LocalBarrierHub()
+        self.max_sim_time = scenario.world.max_sim_time if max_sim_time is None else max_sim_time
+        self.on_tick = on_tick
+        self.world: Any = None
+        self.clock: SimClock | None = None
+        self.trees: list[BuiltTree] = []
+        self.ended: dict[str, Status] = {}
+        self.tick_count = 0
+        self.stop_reason: str | None = None
+        self._trace: TraceWriter | None = None
+        self._last_status: list[list[Status]] = []
+        self._last_feedback: list[dict[str, str]] = []
+        self._started_wall = 0.0
+        self._physics = scenario.world.scene != "none"
+
+    # -- set-up -------------------------------------------------------------------------------------------
+    def setup(self) -> None:
+        """Create the world and robots, build and set up every agent's tree, write the trace header."""
+        world_spec = self.scenario.world
+        py_trees.blackboard.Blackboard.clear()
+        if self._physics:
+            from bt.sim import World
+
+            self.world = World(
+                scene=world_spec.scene, seed=self.seed, physics_hz=world_spec.physics_hz,
+                options=dict(world_spec.options), gui=self.gui,
+            )
+            for agent in self.scenario.agents.values():
+                if agent.robot is not None:
+                    self.world.add_robot(agent.name, dict(agent.robot))
+            self.world.ready()
+            self.clock = SimClock(world_spec.physics_hz)
+            self.clock.sync_to(self.world.step_count)
+            if self.record:
+                self.world.start_recording(self.record)
+            if self.snapshot_dir:
+                self.world.snapshot_to(self.snapshot_dir)
+        else:
+            self.world = NullWorld(self.seed)
+            self.clock = SimClock(world_spec.tick_hz)
+        for barrier, (parties, mode) in sorted(self.scenario.barriers.items()):
+            self.hub.declare(barrier, parties, mode)
+        for key, value in self.scenario.shared.items():
+            py_trees.blackboard.Blackboard.set(f"/shared/{key}", value)
+        self.trees = []
+        for agent in self.scenario.agents.values():
+            for key, value in agent.blackboard.items():
+                py_trees.blackboard.Blackboard.set(f"/{agent.name}/{key}", value)
+            built = build_agent(agent, self.scenario.barriers)
+            built.write_constants()
+            self._setup_tree(built)
+            self.trees.append(built)
+        self._last_status = [[Status.INVALID] * len(t.nodes) for t in self.trees]
+        self._last_feedback = [{} for _ in self.trees]
+        if self.trace_path:
+            self._trace = TraceWriter(self.trace_path)
+            self._trace.write(self._header())
+
+    def _setup_tree(self, built: BuiltTree) -> None:
+        robot = self.world.robots.get(built.agent) if hasattr(self.world, "robots") else None
+        kwargs = {
+            "world": self.world,
+            "robot": robot,
+            "agent": AgentContext(built.agent, f"/{built.agent}"),
+            "clock": self.clock,
+            "barriers": self.hub,
+            "rng": self.world.rng,
+        }
+        leaf_ids = {id(node) for _, node in built.leaves}
+        for path, node in built.nodes:
+            try:
+                node.setup(**kwargs)
+            except Exception as exc:  # noqa: BLE001 - reported, the leaf fails when ticked
+                if id(node) not in leaf_ids:
+                    raise
+                message = f"setup failed: {type(exc).__name__}: {exc}"
+                built.errors.append({"path": path, "phase": "setup", "error": message})
+                node.feedback_message = message
+                node.update = lambda: Status.FAILURE  # type: ignore[method-assign]
+
+    def _header(self) -> dict[str, Any]:
+        world = self.scenario.world
+        return {
+            "type": "header",
+            "scenario": self.scenario.name,
+            "file": self.scenario.file,
+            "seed": self.seed,
+            "world": {"scene": world.scene, "physics_hz": world.physics_hz, "tick_hz": world.tick_hz,
+                      "max_sim_time": self.max_sim_time, "options": world.options},
+            "agents": [t.agent for t in self.trees],
+            "nodes": {
+                t.agent: [{"path": p, "kind": _kind(n)} for p, n in t.nodes] for t in self.trees
+            },
+            "barriers": {b: {"parties": sorted(p), "mode": m.value} for b, (p, m) in self.scenario.barriers.items()},
+            "versions": versions(),
+        }
+
+    # -- the loop -----------------------------------------------------------------------------------------
+    @property
+    def now(self) -> float:
+        assert self.clock is not None
+        return self.clock.now
+
+    def finished(self) -> bool:
+        """True when every root has ended, time ran out or a stop was requested."""
+        return (
+            self.stop_reason is not None
+            or len(self.ended) == len(self.trees)
+            or self.now >= self.max_sim_time - 1e-9
+        )
+
+    def tick(self) -> None:
+        """One BT tick for every agent, then barriers, trace and physics."""
+        assert self.clock is not None
+        for built in self.trees:
+            if built.agent in self.ended:
+                continue
+            built.root.tick_once()
+            status = built.root.status
+            if status in (Status.SUCCESS, Status.FAILURE):
+                self.ended[built.agent] = status
+                self.hub.agent_ended(built.agent)
+        self.hub.resolve(self.clock.now)
+        if self._trace is not None:
+            self._trace.write(self._tick_record())
+        else:
+            self.hub.drain_events()
+            for built in self.trees:
+                built.errors.clear()
+        self.tick_count += 1
+        if self._physics:
+            self.world.step(self.scenario.world.steps_per_tick)
+            self.clock.sync_to(self.world.step_count)
+            self.world.capture_frame_if_due()
+        else:
+            self.clock.advance(1)
+        if self.on_tick is not None:
+            self.on_tick(self)
+
+    def _tick_record(self) -> dict[str, Any]:
+        record: dict[str, Any] = {"type": "tick", "tick": self.tick_count, "t": round(self.now, 9)}
+        changes: dict[str, dict[str, str]] = {}
+        feedback: dict[str, str] = {}
+        errors: list[dict[str, Any]] = []
+        for index, built in enumerate(self.trees):
+            last = self._last_status[index]
+            agent_changes = {}
+            for i, (path, node) in enumerate(built.nodes):
+                status = node.status
+                if status is not last[i]:
+                    agent_changes[path] = status.name
+                    last[i] = status
+            if agent_changes:
+                changes[built.agent] = agent_changes
+            seen = self._last_feedback[index]
+            for path, node in built.leaves:
+                message = node.feedback_message
+                if message != seen.get(path, ""):
+                    feedback[path] = message
+                    seen[path] = message
+            if built.errors:
+                errors.extend(built.errors)
+                built.errors.clear()
+        if changes:
+            record["agents"] = changes
+        events = self.hub.drain_events()
+        if events:
+            record["barriers"] = events
+        if errors:
+            record["errors"] = errors
+        if feedback:
+            record["feedback"] = feedback
+        return record
+
+    def request_stop(self, reason: str) -> None:
+        """Stop after the current tick (e.g. on SIGINT)."""
+        self.stop_reason = reason
+
+    def run(self) -> RunResult:
+        """Set up (if needed), tick until finished, write the summary, close the world."""
+        if not self.trees:
+            self.setup()
+        self._started_wall = time.perf_counter()
+        try:
+            while not self.finished():
+                self.tick()
+        finally:
+            result = self._result(time.perf_counter() - self._started_wall)
+            if self._trace is not None:
+                self._trace.write(self._summary(result))
+                self._trace.close()
+            self.close()
+        return result
+
+    def active_leaves(self) -> dict[str, str]:
+        """Per agent the running leaf (the tip of its tree), for a status line."""
+        found = {}
+        for built in self.trees:
+            tip = built.root.tip()
+            found[built.agent] = built.paths.get(id(tip), "") if tip is not None else ""
+            if built.agent in self.ended:
+                found[built.agent] = self.ended[built.agent].name
+        return found
+
+    def _result(self, wall: float) -> RunResult:
+        roots = {t.agent: t.root.status.name for t in self.trees}
+        if self.stop_reason is not None:
+            reason = self.stop_reason
+            code = EXIT_SIGTERM if reason == "sigterm" else EXIT_SIGINT
+        elif len(self.ended) == len(self.trees):
+            reason = "all_roots_ended"
+            code = EXIT_OK if all(s is Status.SUCCESS for s in self.ended.values()) else EXIT_FAILED
+        else:
+            reason = "max_sim_time"
+            code = EXIT_FAILED
+        criteria = dict(self.world.criteria()) if self.world is not None else {}
+        success = self.world.success() if self.world is not None else None
+        if code == EXIT_OK and success is False:
+            code = EXIT_FAILED
+        return RunResult(code, reason, roots, self.tick_count, self.now, wall, criteria, success)
+
+    def _summary(self, result: RunResult) -> dict[str, Any]:
+        return {
+            "type": "summary",
+            "ticks": result.ticks,
+            "sim_time": round(result.sim_time, 9),
+            "roots": result.roots,
+            "exit_reason": result.exit_reason,
+            "exit_code": result.exit_code,
+            "criteria": result.criteria,
+            "success": result.success,
+            "wall": {"seconds": round(result.wall_time, 3), "realtime_factor": round(result.realtime_factor, 2)},
+        }
+
+    def close(self) -> None:
+        """Release the world (idempotent)."""
+        if self.world is not None:
+            self.world.close()
+
+
+def _kind(node: py_trees.behaviour.Behaviour) -> str:
+    if isinstance(node, py_trees.composites.Composite):
+        return "composite"
+    if isinstance(node, py_trees.decorators.Decorator):
+        return "decorator"
+    return "leaf"

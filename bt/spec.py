@@ -1,0 +1,887 @@
+"""Scenario and tree files: parse, validate, resolve references, locate every error.
+
+A *scenario* file names the world and the agents; each agent's tree lives in its own file or inline. A
+*tree* file holds either one tree (a node at the top level) or a library::
+
+    include: [common.yaml]          # other tree files whose trees become available here
+    main: carry                     # the tree an agent runs (default: the only or first tree)
+    trees:
+      carry: {Sequence: {memory: true, children: [...]}}
+      approach: {Walk: {to: "{target}"}}
+
+A node is a mapping with one key, its tag, whose value maps parameters and ports (or a bare tag string for a
+node without any). ``{key}`` is a blackboard reference: relative keys live in the agent's namespace
+(``/<agent>/key``, or the SubTree's scope), ``{/shared/key}`` is absolute. Literal port values are converted
+to the port's declared type at load time. Unknown keys are errors. See docs/trees.md.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any
+
+from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, Param, Reference
+from bt.errors import Location, SpecError, SpecErrors, suggestion
+from bt.registry import LeafInfo, Registry
+from bt.sync import SyncMode
+from bt.types import ConversionError, convert, type_name
+from bt.yamlsrc import Y, load_file
+
+_KEY_RE = re.compile(r"^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$")
+_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
+RESERVED_NAMESPACES = {"shared"}
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Resolved specification
+# ---------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Ref:
+    """A port bound to an absolute blackboard key."""
+
+    key: str
+
+
+@dataclass(frozen=True)
+class Const:
+    """A port bound to a literal (already converted to the port's type for leaves)."""
+
+    value: Any
+
+
+Binding = Ref | Const
+
+
+@dataclass
+class NodeSpec:
+    """One validated node of an agent's tree."""
+
+    tag: str
+    kind: str  # composite | decorator | leaf | subtree
+    label: str
+    path: str
+    loc: Location
+    params: dict[str, Any] = field(default_factory=dict)
+    ports: dict[str, Binding] = field(default_factory=dict)
+    children: list[NodeSpec] = field(default_factory=list)
+    leaf: LeafInfo | None = None
+    namespace: str = "/"
+
+    def walk(self):
+        """Pre-order iteration over this node and its descendants."""
+        yield self
+        for child in self.children:
+            yield from child.walk()
+
+
+@dataclass
+class WorldSpec:
+    """The scenario's ``world`` section."""
+
+    scene: str = "none"
+    seed: int = 0
+    physics_hz: float = 240.0
+    tick_hz: float = 20.0
+    max_sim_time: float = 60.0
+    options: dict[str, Any] = field(default_factory=dict)
+    loc: Location = field(default_factory=lambda: Location(""))
+
+    @property
+    def steps_per_tick(self) -> int:
+        return round(self.physics_hz / self.tick_hz)
+
+
+@dataclass
+class AgentSpec:
+    """One agent: its robot, its tree and its initial blackboard."""
+
+    name: str
+    root: NodeSpec
+    robot: dict[str, Any] | None
+    blackboard: dict[str, Any]
+    tree_file: str
+    loc: Location
+
+
+@dataclass
+class Scenario:
+    """A validated scenario, ready to build and run."""
+
+    file: str
+    name: str
+    world: WorldSpec
+    agents: dict[str, AgentSpec]
+    shared: dict[str, Any]
+    barriers: dict[str, tuple[frozenset[str], SyncMode]]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Tree files
+# ---------------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class TreeDef:
+    """A tree definition before it is instantiated for an agent."""
+
+    tree_id: str
+    node: Y
+    file: str
+
+
+@dataclass
+class TreeLibrary:
+    """The trees visible from one tree file (its own plus its includes')."""
+
+    file: str
+    main: str
+    trees: dict[str, TreeDef]
+
+
+@dataclass
+class _Scope:
+    agent: str
+    namespace: str  # absolute, e.g. /left or /left/approach
+    remap: dict[str, Binding]
+    library: TreeLibrary
+    subtree_stack: tuple[str, ...] = ()
+
+
+class Loader:
+    """Loads scenario and tree files against a leaf registry, collecting every error.
+
+    Args:
+        registry: The leaves available to the files.
+        check_world: Validate scene names, scene options and robot specs against :mod:`bt.sim`.
+    """
+
+    def __init__(self, registry: Registry, *, check_world: bool = True) -> None:
+        self.registry = registry
+        self.check_world = check_world
+        self.errors: list[SpecError] = []
+        self._libraries: dict[str, TreeLibrary] = {}
+
+    # -- errors -------------------------------------------------------------------------------------------
+    def _err(self, loc: Location, message: str, path: str = "", hint: str = "", related=()) -> None:
+        self.errors.append(SpecError(loc, message, path, hint, tuple(related)))
+
+    def _raise_if_errors(self) -> None:
+        if self.errors:
+            errors, self.errors = self.errors, []
+            raise SpecErrors(errors)
+
+    @staticmethod
+    def _display(path: str) -> str:
+        rel = os.path.relpath(path)
+        return rel if not rel.startswith("..") else path
+
+    # -- entry points -------------------------------------------------------------------------------------
+    def load(self, path: str) -> Scenario | list[AgentSpec]:
+        """Load a scenario file, or a tree file (validated as a one-agent tree named after the file)."""
+        y = load_file(path, self._display(path))
+        if y.is_map and ("agents" in y.value or "world" in y.value):
+            return self._scenario(path, y)
+        library = self._library(path, y, ())
+        self._raise_if_errors()
+        agent = os.path.splitext(os.path.basename(path))[0]
+        agent = re.sub(r"[^A-Za-z0-9_]", "_", agent) or "agent"
+        root = self._instantiate(library, agent)
+        self._raise_if_errors()
+        assert root is not None
+        return [AgentSpec(agent, root, None, {}, path, Location(self._display(path), 1, 1))]
+
+    def load_scenario(self, path: str) -> Scenario:
+        """Load and validate a scenario file.
+
+        Raises:
+            SpecErrors: Every problem found, located.
+        """
+        y = load_file(path, self._display(path))
+        return self._scenario(path, y)
+
+    # -- scenario -----------------------------------------------------------------------------------------
+    def _scenario(self, path: str, y: Y) -> Scenario:
+        shown = self._display(path)
+        if not y.is_map:
+            self._err(y.loc, "a scenario file is a mapping with 'world' and 'agents'")
+            self._raise_if_errors()
+        allowed = {"name", "description", "world", "agents", "shared"}
+        for key in y.value:
+            if key not in allowed:
+                self._err(y.key_loc(key), f"unknown scenario key '{key}'", hint=suggestion(key, allowed))
+        world = self._world(y.value.get("world"), Location(shown, 1, 1))
+        name = os.path.splitext(os.path.basename(path))[0]
+        if "name" in y.value:
+            name = str(y.value["name"].value)
+        shared: dict[str, Any] = {}
+        if "shared" in y.value:
+            shared = self._blackboard_values(y.value["shared"], "shared")
+        agents_y = y.value.get("agents")
+        agents: dict[str, AgentSpec] = {}
+        if agents_y is None:
+            self._err(Location(shown, 1, 1), "missing 'agents'")
+        elif not agents_y.is_map or not agents_y.value:
+            self._err(agents_y.loc, "'agents' must map agent names to their robot and tree")
+        else:
+            for agent_name, agent_y in agents_y.value.items():
+                spec = self._agent(agent_name, agents_y.key_loc(agent_name), agent_y, path, world)
+                if spec is not None:
+                    agents[agent_name] = spec
+        self._raise_if_errors()
+        barriers = self._check_barriers(agents)
+        self._raise_if_errors()
+        return Scenario(path, name, world, agents, shared, barriers)
+
+    def _world(self, y: Y | None, file_loc: Location) -> WorldSpec:
+        spec = WorldSpec(loc=file_loc)
+        if y is None:
+            self._err(file_loc, "missing 'world' (use 'world: none' for a tree without physics)")
+            return spec
+        spec.loc = y.loc
+        if y.value in ("none", None) and not y.is_map:
+            return spec
+        if not y.is_map:
+            self._err(y.loc, "'world' must be a mapping or 'none'")
+            return spec
+        fields: dict[str, Param] = {
+            "scene": Param(str, "none"),
+            "seed": Param(int, 0),
+            "physics_hz": Param(float, 240.0),
+            "tick_hz": Param(float, 20.0),
+            "max_sim_time": Param(float, 60.0),
+            "options": Param(dict, None),
+        }
+        for key, value_y in y.value.items():
+            if key not in fields:
+                self._err(y.key_loc(key), f"unknown world key '{key}'", "world", suggestion(key, fields))
+                continue
+            try:
+                value = convert(value_y.plain(), fields[key].type)
+            except ConversionError as exc:
+                self._err(value_y.loc, f"world.{key}: {exc}", "world", exc.hint)
+                continue
+            setattr(spec, key, value if value is not None else {})
+        for key in ("physics_hz", "tick_hz", "max_sim_time"):
+            if getattr(spec, key) <= 0:
+                self._err(y.key_loc(key), f"world.{key} must be positive", "world")
+        if spec.tick_hz > 0 and spec.physics_hz > 0:
+            ratio = spec.physics_hz / spec.tick_hz
+            if spec.scene != "none" and (abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1):
+                self._err(
+                    y.key_loc("tick_hz"),
+                    f"physics_hz ({spec.physics_hz:g}) must be a whole multiple of tick_hz ({spec.tick_hz:g})",
+                    "world",
+                )
+        if spec.scene == "none":
+            if spec.options:
+                self._err(y.key_loc("options"), "world 'none' takes no options", "world")
+            return spec
+        if self.check_world:
+            self._check_scene(spec, y)
+        return spec
+
+    def _sim_catalog(self) -> tuple[dict[str, Any], dict[str, Any]] | None:
+        try:
+            from bt.sim import ROBOT_MODELS, SCENES
+        except ImportError as exc:  # the simulation layer is part of this package; this is an install problem
+            self._err(Location(""), f"the simulation layer cannot be imported: {exc}")
+            return None
+        return SCENES, ROBOT_MODELS
+
+    def _check_scene(self, spec: WorldSpec, y: Y) -> None:
+        catalog = self._sim_catalog()
+        if catalog is None:
+            return
+        scenes, _ = catalog
+        valid = set(scenes) | {"none"}
+        if spec.scene not in scenes:
+            self._err(
+                y.value["scene"].loc, f"unknown scene '{spec.scene}'", "world", suggestion(spec.scene, valid)
+            )
+            return
+        declared = scenes[spec.scene].OPTIONS
+        options_y = y.value.get("options")
+        spec.options = self._options(declared, options_y, f"world.options ({spec.scene})", "world")
+
+    def _options(self, declared: dict[str, Any], y: Y | None, what: str, path: str) -> dict[str, Any]:
+        values = {name: opt.default for name, opt in declared.items()}
+        if y is None:
+            return values
+        if not y.is_map:
+            self._err(y.loc, f"{what} must be a mapping", path)
+            return values
+        for key, value_y in y.value.items():
+            if key not in declared:
+                self._err(y.key_loc(key), f"unknown option '{key}' in {what}", path, suggestion(key, declared))
+                continue
+            option = declared[key]
+            try:
+                value = convert(value_y.plain(), option.type if not isinstance(option.type, tuple) else object)
+            except ConversionError as exc:
+                self._err(value_y.loc, f"{what}.{key}: {exc}", path, exc.hint)
+                continue
+            if getattr(option, "choices", None) and value not in option.choices:
+                self._err(
+                    value_y.loc,
+                    f"{what}.{key}: '{value}' is not one of {', '.join(map(str, option.choices))}",
+                    path,
+                    suggestion(str(value), map(str, option.choices)),
+                )
+                continue
+            values[key] = value
+        return values
+
+    def _agent(self, name: str, name_loc: Location, y: Y, scenario_path: str, world: WorldSpec) -> AgentSpec | None:
+        if not _NAME_RE.match(name) or name in RESERVED_NAMESPACES:
+            self._err(name_loc, f"invalid agent name '{name}' (letters, digits, _ and -; 'shared' is reserved)")
+            return None
+        if not y.is_map:
+            self._err(y.loc, f"agent '{name}' must be a mapping with 'tree' (and 'robot' in a physics world)", name)
+            return None
+        allowed = {"robot", "tree", "blackboard"}
+        for key in y.value:
+            if key not in allowed:
+                self._err(y.key_loc(key), f"unknown agent key '{key}'", name, suggestion(key, allowed))
+        robot = self._robot(name, y.value.get("robot"), world)
+        blackboard = self._blackboard_values(y.value["blackboard"], name) if "blackboard" in y.value else {}
+        tree_y = y.value.get("tree")
+        if tree_y is None:
+            self._err(y.loc, f"agent '{name}' has no 'tree'", name)
+            return None
+        if isinstance(tree_y.value, str) and tree_y.value.endswith((".yaml", ".yml")):
+            tree_path = os.path.join(os.path.dirname(os.path.abspath(scenario_path)), tree_y.value)
+            if not os.path.isfile(tree_path):
+                self._err(tree_y.loc, f"tree file '{tree_y.value}' not found", name)
+                return None
+            library = self._library_from_path(tree_path, (os.path.abspath(scenario_path),), tree_y.loc)
+        else:
+            library = self._library(scenario_path, tree_y, (), inline_for=name)
+        if library is None:
+            return None
+        root = self._instantiate(library, name)
+        if root is None:
+            return None
+        return AgentSpec(name, root, robot, blackboard, library.file, name_loc)
+
+    def _robot(self, agent: str, y: Y | None, world: WorldSpec) -> dict[str, Any] | None:
+        if y is None:
+            return None
+        if world.scene == "none":
+            self._err(y.loc, "a robot needs a physics world (world.scene is 'none')", agent)
+            return None
+        if not y.is_map:
+            self._err(y.loc, "'robot' must be a mapping with 'model' and 'base'", agent)
+            return None
+        model_y = y.value.get("model")
+        if model_y is None:
+            self._err(y.loc, "robot needs a 'model'", agent)
+            return None
+        robot: dict[str, Any] = {"model": model_y.value}
+        base_y = y.value.get("base")
+        if base_y is not None:
+            try:
+                robot["base"] = convert(base_y.plain(), tuple[float, float, float, float])
+            except ConversionError as exc:
+                self._err(base_y.loc, f"robot.base is [x, y, z, yaw_deg]: {exc}", agent)
+        if not self.check_world:
+            robot.update({k: v.plain() for k, v in y.value.items() if k not in ("model", "base")})
+            return robot
+        catalog = self._sim_catalog()
+        if catalog is None:
+            return None
+        _, models = catalog
+        if model_y.value not in models:
+            self._err(model_y.loc, f"unknown robot model '{model_y.value}'", agent, suggestion(str(model_y.value), models))
+            return None
+        declared = models[model_y.value].OPTIONS
+        rest = Y({k: v for k, v in y.value.items() if k not in ("model", "base")}, y.loc, y.key_locs)
+        robot.update(self._options(declared, rest, f"robot ({model_y.value})", agent))
+        return robot
+
+    def _blackboard_values(self, y: Y, owner: str) -> dict[str, Any]:
+        if not y.is_map:
+            self._err(y.loc, f"'{'shared' if owner == 'shared' else 'blackboard'}' must map keys to values", owner)
+            return {}
+        values = {}
+        for key, value_y in y.value.items():
+            if not _KEY_RE.match(key) or key.startswith("/"):
+                self._err(y.key_loc(key), f"invalid blackboard key '{key}' (relative names like grasp_pose)", owner)
+                continue
+            values[key] = value_y.plain()
+        return values
+
+    # -- libraries ----------------------------------------------------------------------------------------
+    def _library_from_path(self, path: str, stack: tuple[str, ...], ref_loc: Location) -> TreeLibrary | None:
+        path = os.path.abspath(path)
+        if path in stack:
+            chain = " -> ".join(self._display(p) for p in (*stack, path) if p.endswith((".yaml", ".yml")))
+            self._err(ref_loc, f"include cycle: {chain}")
+            return None
+        if path in self._libraries:
+            return self._libraries[path]
+        try:
+            y = load_file(path, self._display(path))
+        except SpecErrors as exc:
+            self.errors.extend(exc.errors)
+            return None
+        return self._library(path, y, stack)
+
+    def _library(self, path: str, y: Y, stack: tuple[str, ...], inline_for: str | None = None) -> TreeLibrary | None:
+        path = os.path.abspath(path)
+        stem = inline_for or os.path.splitext(os.path.basename(path))[0]
+        is_library = y.is_map and bool(y.value) and set(y.value) <= {"include", "trees", "main"}
+        if not is_library:
+            library = TreeLibrary(path, stem, {stem: TreeDef(stem, y, path)})
+            if inline_for is None:
+                self._libraries[path] = library
+            return library
+        trees: dict[str, TreeDef] = {}
+        origin: dict[str, Location] = {}
+        include_y = y.value.get("include")
+        if include_y is not None:
+            items = include_y.value if include_y.is_seq else [include_y]
+            for item in items:
+                if not isinstance(item.value, str):
+                    self._err(item.loc, "include takes file names")
+                    continue
+                target = os.path.join(os.path.dirname(path), item.value)
+                if not os.path.isfile(target):
+                    self._err(item.loc, f"included file '{item.value}' not found")
+                    continue
+                included = self._library_from_path(target, (*stack, path), item.loc)
+                if included is None:
+                    continue
+                for tree_id, tree in included.trees.items():
+                    if tree_id in trees and trees[tree_id].file != tree.file:
+                        self._err(item.loc, f"tree '{tree_id}' from '{item.value}' is already defined",
+                                  related=[(origin[tree_id], "first defined here")])
+                        continue
+                    trees[tree_id] = tree
+                    origin[tree_id] = item.loc
+        trees_y = y.value.get("trees")
+        own: list[str] = []
+        if trees_y is not None:
+            if not trees_y.is_map:
+                self._err(trees_y.loc, "'trees' maps tree ids to nodes")
+            else:
+                for tree_id, node_y in trees_y.value.items():
+                    loc = trees_y.key_loc(tree_id)
+                    if tree_id in trees:
+                        self._err(loc, f"tree '{tree_id}' is already defined (by an include)",
+                                  related=[(origin[tree_id], "included here")])
+                        continue
+                    trees[tree_id] = TreeDef(tree_id, node_y, path)
+                    origin[tree_id] = loc
+                    own.append(tree_id)
+        main_y = y.value.get("main")
+        if main_y is not None:
+            main = str(main_y.value)
+            if main not in trees:
+                self._err(main_y.loc, f"main tree '{main}' is not defined", hint=suggestion(main, trees))
+        elif own:
+            main = own[0]
+        elif trees:
+            main = next(iter(trees))
+        else:
+            self._err(y.loc, "the file defines no tree")
+            main = ""
+        library = TreeLibrary(path, main, trees)
+        if inline_for is None:
+            self._libraries[path] = library
+        return library
+
+    # -- nodes --------------------------------------------------------------------------------------------
+    def _instantiate(self, library: TreeLibrary, agent: str) -> NodeSpec | None:
+        if library.main not in library.trees:
+            return None
+        tree = library.trees[library.main]
+        scope = _Scope(agent, "/" + agent, {}, library, (library.main,))
+        return self._node(tree.node, scope, agent, Counter())
+
+    def _parse_node(self, y: Y) -> tuple[str, Location, Y | None] | None:
+        if isinstance(y.value, str):
+            return y.value, y.loc, None
+        if not y.is_map or len(y.value) != 1:
+            if y.is_map and len(y.value) > 1:
+                keys = ", ".join(y.value)
+                self._err(y.loc, f"a node is a mapping with exactly one tag; found {len(y.value)} keys ({keys})",
+                          hint="indent the node's parameters under its tag")
+            else:
+                self._err(y.loc, "expected a node (a tag mapping to its parameters)")
+            return None
+        tag = next(iter(y.value))
+        body = y.value[tag]
+        if body.value is None and not body.is_map:
+            body = None
+        elif not body.is_map:
+            self._err(body.loc, f"the parameters of '{tag}' must be a mapping")
+            return None
+        return tag, y.key_loc(tag), body
+
+    def _node(self, y: Y, scope: _Scope, parent_path: str, siblings: Counter) -> NodeSpec | None:
+        parsed = self._parse_node(y)
+        if parsed is None:
+            return None
+        tag, loc, body = parsed
+        attrs: dict[str, Y] = dict(body.value) if body is not None else {}
+        key_locs = body.key_locs if body is not None else {}
+        control = CONTROL.get(tag)
+        leaf = self.registry[tag] if tag in self.registry else None
+        if control is None and leaf is None:
+            tags = set(CONTROL) | set(self.registry.tags())
+            self._err(loc, f"unknown node type '{tag}'", f"{parent_path}/{tag}", suggestion(tag, tags))
+            return None
+        name = None
+        if "name" in attrs:
+            name_y = attrs.pop("name")
+            if not isinstance(name_y.value, str) or not name_y.value or "/" in name_y.value:
+                self._err(name_y.loc, "'name' must be a non-empty string without '/'", f"{parent_path}/{tag}")
+            else:
+                name = name_y.value
+        label = name or tag
+        if control is not None and control.tag == "Sync" and name is None and "barrier" in attrs:
+            label = f"Sync[{attrs['barrier'].value}]"
+        if control is not None and control.kind == "subtree" and name is None and "id" in attrs:
+            label = str(attrs["id"].value)
+        siblings[label] += 1
+        if siblings[label] > 1:
+            label = f"{label}#{siblings[label]}"
+        path = f"{parent_path}/{label}"
+        if leaf is not None and control is None:
+            return self._leaf(leaf, tag, attrs, key_locs, loc, label, path, scope)
+        assert control is not None
+        if control.kind == "subtree":
+            return self._subtree(control, attrs, key_locs, loc, label, path, scope)
+        return self._control(control, attrs, key_locs, loc, label, path, scope)
+
+    def _control(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+                 label: str, path: str, scope: _Scope) -> NodeSpec | None:
+        structural = STRUCTURAL_KEYS[control.kind]
+        other = "child" if structural == "children" else "children"
+        spec = NodeSpec(control.base_tag, control.kind, label, path, loc, namespace=scope.namespace)
+        if other in attrs:
+            if control.kind == "decorator":
+                self._err(key_locs[other], f"a decorator ('{control.tag}') takes exactly one 'child', not 'children'",
+                          path)
+            else:
+                self._err(key_locs[other], f"a composite ('{control.tag}') takes 'children' (a list), not 'child'",
+                          path)
+            attrs.pop(other)
+        kids_y = attrs.pop(structural, None)
+        spec.params = self._params(control, attrs, key_locs, loc, path, scope)
+        if kids_y is None:
+            self._err(loc, f"'{control.tag}' needs '{structural}'", path)
+            return None
+        if control.kind == "decorator":
+            if kids_y.is_seq:
+                if len(kids_y.value) != 1:
+                    self._err(kids_y.loc, f"a decorator ('{control.tag}') takes exactly one child, got "
+                              f"{len(kids_y.value)}", path, "wrap several children in a Sequence")
+                    return None
+                kids = kids_y.value
+            elif kids_y.is_map and len(kids_y.value) > 1:
+                self._err(kids_y.loc, f"a decorator ('{control.tag}') takes exactly one child, got "
+                          f"{len(kids_y.value)} ({', '.join(kids_y.value)})", path, "wrap them in a Sequence")
+                return None
+            else:
+                kids = [kids_y]
+        else:
+            if not kids_y.is_seq:
+                self._err(kids_y.loc, f"'children' of '{control.tag}' must be a list of nodes", path)
+                return None
+            kids = kids_y.value
+            if not kids:
+                self._err(kids_y.loc, f"'{control.tag}' has no children", path)
+        counter: Counter = Counter()
+        for kid in kids:
+            child = self._node(kid, scope, path, counter)
+            if child is not None:
+                spec.children.append(child)
+        if control.tag == "Parallel" and spec.params.get("selected"):
+            labels = [c.label for c in spec.children]
+            for selected in spec.params["selected"]:
+                if selected not in labels:
+                    self._err(key_locs.get("selected", loc), f"selected child '{selected}' is not a child",
+                              path, suggestion(selected, labels))
+        if control.tag == "Sync":
+            spec.params["mode"] = SyncMode(spec.params["mode"])
+        return spec
+
+    def _params(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+                path: str, scope: _Scope) -> dict[str, Any]:
+        params: dict[str, Any] = {}
+        for key, value_y in attrs.items():
+            if key not in control.params:
+                valid = set(control.params) | {"name", STRUCTURAL_KEYS.get(control.kind, "")}
+                self._err(key_locs[key], f"unknown parameter '{key}' for '{control.tag}'", path,
+                          suggestion(key, valid - {""}))
+                continue
+            param = control.params[key]
+            raw = value_y.plain()
+            if param.type is Reference:
+                binding = self._reference(raw, value_y.loc, path, scope, want_ref=True)
+                if binding is not None:
+                    params[key] = binding
+                continue
+            if isinstance(raw, str) and raw.startswith("{"):
+                binding = self._reference(raw, value_y.loc, path, scope)
+                if isinstance(binding, Const):
+                    raw = binding.value
+                elif binding is not None:
+                    self._err(value_y.loc, f"'{key}' of '{control.tag}' must be a literal; '{raw}' is a runtime "
+                              "blackboard key", path)
+                    continue
+                else:
+                    continue
+            try:
+                params[key] = convert(raw, param.type)
+            except ConversionError as exc:
+                self._err(value_y.loc, f"'{key}': {exc}", path, exc.hint)
+        for key, param in control.params.items():
+            if key not in params and key not in attrs:
+                if param.required:
+                    self._err(loc, f"'{control.tag}' needs '{key}' ({param.doc})", path)
+                else:
+                    params[key] = param.default
+        return params
+
+    def _leaf(self, leaf: LeafInfo, tag: str, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+              label: str, path: str, scope: _Scope) -> NodeSpec:
+        spec = NodeSpec(tag, "leaf", label, path, loc, leaf=leaf, namespace=scope.namespace)
+        inputs, outputs = leaf.inputs, leaf.outputs
+        for key, value_y in attrs.items():
+            if key not in inputs and key not in outputs:
+                valid = set(inputs) | set(outputs) | {"name"}
+                self._err(key_locs[key], f"unknown port '{key}' for '{tag}'", path, suggestion(key, valid))
+                continue
+            raw = value_y.plain()
+            is_ref = isinstance(raw, str) and ("{" in raw or "}" in raw)
+            if key in outputs:
+                if not is_ref:
+                    self._err(value_y.loc, f"output port '{key}' needs a {{key}} reference, not a literal", path)
+                    continue
+                binding = self._reference(raw, value_y.loc, path, scope, want_ref=True)
+                if binding is not None:
+                    spec.ports[key] = binding
+                continue
+            port_type = inputs[key].data_type
+            if is_ref:
+                binding = self._reference(raw, value_y.loc, path, scope)
+                if binding is None:
+                    continue
+                if isinstance(binding, Const):
+                    try:
+                        binding = Const(convert(binding.value, port_type))
+                    except ConversionError as exc:
+                        self._err(value_y.loc, f"port '{key}' ({type_name(port_type)}): remapped literal: {exc}",
+                                  path, exc.hint)
+                        continue
+                spec.ports[key] = binding
+                continue
+            try:
+                spec.ports[key] = Const(convert(raw, port_type))
+            except ConversionError as exc:
+                self._err(value_y.loc, f"port '{key}' ({type_name(port_type)}): {exc}", path, exc.hint)
+        for key, info in inputs.items():
+            if key not in spec.ports and key not in attrs and info.required and info.default_value is None:
+                self._err(loc, f"'{tag}' needs input port '{key}' ({type_name(info.data_type)})", path)
+        return spec
+
+    def _reference(self, raw: Any, loc: Location, path: str, scope: _Scope, want_ref: bool = False) -> Binding | None:
+        if not isinstance(raw, str) or not (raw.startswith("{") and raw.endswith("}")) or raw.count("{") != 1:
+            self._err(loc, f"malformed reference {raw!r}: write {{key}} or {{/shared/key}}", path)
+            return None
+        key = raw[1:-1].strip()
+        if not _KEY_RE.match(key):
+            self._err(loc, f"invalid blackboard key '{key}' (names of letters, digits and _, separated by /)", path)
+            return None
+        if key.startswith("/"):
+            return Ref(key)
+        head = key.split("/")[0]
+        if head in scope.remap:
+            bound = scope.remap[head]
+            if isinstance(bound, Const):
+                if want_ref:
+                    self._err(loc, f"'{key}' is remapped to a literal by the SubTree and cannot be written", path)
+                    return None
+                if head != key:
+                    self._err(loc, f"'{key}': '{head}' is remapped to a literal", path)
+                    return None
+                return bound
+            rest = key[len(head):]
+            return Ref(bound.key + rest)
+        return Ref(f"{scope.namespace}/{key}")
+
+    def _subtree(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+                 label: str, path: str, scope: _Scope) -> NodeSpec | None:
+        for key in attrs:
+            if key not in control.params:
+                self._err(key_locs[key], f"unknown parameter '{key}' for 'SubTree'", path,
+                          suggestion(key, set(control.params) | {"name"}))
+        id_y = attrs.get("id")
+        if id_y is None:
+            self._err(loc, "'SubTree' needs 'id'", path)
+            return None
+        tree_id = str(id_y.value)
+        tree = scope.library.trees.get(tree_id)
+        if tree is None:
+            self._err(id_y.loc, f"unknown tree id '{tree_id}'", path, suggestion(tree_id, scope.library.trees))
+            return None
+        if tree_id in scope.subtree_stack:
+            chain = " -> ".join((*scope.subtree_stack, tree_id))
+            self._err(id_y.loc, f"recursive SubTree: {chain}", path)
+            return None
+        free_keys = _relative_keys(tree.node)
+        remap: dict[str, Binding] = {}
+        remap_y = attrs.get("remap")
+        if remap_y is not None:
+            if not remap_y.is_map:
+                self._err(remap_y.loc, "'remap' maps inner keys to '{outer_key}' or literals", path)
+            else:
+                for inner, value_y in remap_y.value.items():
+                    if inner not in free_keys:
+                        self._err(remap_y.key_loc(inner), f"tree '{tree_id}' uses no key '{inner}'", path,
+                                  suggestion(inner, free_keys))
+                        continue
+                    raw = value_y.plain()
+                    if isinstance(raw, str) and ("{" in raw or "}" in raw):
+                        binding = self._reference(raw, value_y.loc, path, scope)
+                        if binding is not None:
+                            remap[inner] = binding
+                    else:
+                        remap[inner] = Const(raw)
+        namespace = f"{scope.namespace}/{re.sub(r'[^A-Za-z0-9_]', '_', label)}"
+        inner_scope = _Scope(scope.agent, namespace, remap, scope.library, (*scope.subtree_stack, tree_id))
+        spec = NodeSpec("SubTree", "subtree", label, path, loc, {"id": tree_id}, namespace=scope.namespace)
+        child = self._node(tree.node, inner_scope, path, Counter())
+        if child is None:
+            return None
+        spec.children.append(child)
+        return spec
+
+    # -- cross-agent checks -------------------------------------------------------------------------------
+    def _check_barriers(self, agents: dict[str, AgentSpec]) -> dict[str, tuple[frozenset[str], SyncMode]]:
+        uses: dict[str, list[tuple[str, NodeSpec]]] = {}
+        for agent in agents.values():
+            for node in agent.root.walk():
+                if node.tag == "Sync":
+                    uses.setdefault(node.params["barrier"], []).append((agent.name, node))
+        barriers: dict[str, tuple[frozenset[str], SyncMode]] = {}
+        for barrier, nodes in uses.items():
+            users = {a for a, _ in nodes}
+            first_agent, first = nodes[0]
+            modes = {n.params["mode"] for _, n in nodes}
+            if len(modes) > 1:
+                other = next(n for _, n in nodes if n.params["mode"] != first.params["mode"])
+                self._err(other.loc, f"barrier '{barrier}' is used with both start and finish modes", other.path,
+                          related=[(first.loc, f"{first.path} uses mode {first.params['mode'].value}")])
+                continue
+            explicit = [(a, n) for a, n in nodes if n.params["parties"] != "auto"]
+            parties = frozenset(users)
+            if explicit:
+                declared = [frozenset(n.params["parties"]) for _, n in explicit]
+                if isinstance(explicit[0][1].params["parties"], str):
+                    self._err(explicit[0][1].loc, "'parties' is 'auto' or a list of agent names", explicit[0][1].path)
+                    continue
+                parties = declared[0]
+                for (_, node), named in zip(explicit, declared, strict=True):
+                    if named != parties:
+                        self._err(node.loc, f"barrier '{barrier}' lists different parties here",
+                                  node.path, related=[(explicit[0][1].loc, f"{explicit[0][1].path} lists "
+                                                       f"{sorted(parties)}")])
+                for party in sorted(parties):
+                    if party not in agents:
+                        self._err(explicit[0][1].loc, f"barrier '{barrier}': unknown party '{party}'",
+                                  explicit[0][1].path, suggestion(party, agents))
+                    elif party not in users:
+                        self._err(explicit[0][1].loc, f"barrier '{barrier}': party '{party}' has no Sync on it and "
+                                  "could never arrive", explicit[0][1].path)
+                for agent_name, node in nodes:
+                    if agent_name not in parties:
+                        self._err(node.loc, f"agent '{agent_name}' syncs on '{barrier}' but is not one of its parties"
+                                  f" {sorted(parties)}", node.path)
+            if len(parties) < 2:
+                self._err(first.loc, f"barrier '{barrier}' has a single party ({first_agent}): it would release at "
+                          "once", first.path, "add the Sync to another agent's tree, or remove it")
+                continue
+            barriers[barrier] = (parties, first.params["mode"])
+        orders = {name: _barrier_order(agent.root) for name, agent in agents.items()}
+        reported: set[frozenset[str]] = set()
+        names = sorted(orders)
+        for i, x in enumerate(names):
+            for y in names[i + 1:]:
+                for (a, b), (loc_a, loc_b) in sorted(orders[x].items(), key=lambda kv: kv[0]):
+                    if (b, a) not in orders[y] or frozenset((a, b)) in reported:
+                        continue
+                    if a not in barriers or b not in barriers:
+                        continue
+                    if not ({x, y} <= barriers[a][0] and {x, y} <= barriers[b][0]):
+                        continue
+                    reported.add(frozenset((a, b)))
+                    loc_yb, loc_ya = orders[y][(b, a)]
+                    self._err(
+                        loc_a.loc, f"possible deadlock: {x} meets barrier '{a}' before '{b}', {y} meets them in the "
+                        "opposite order", loc_a.path,
+                        related=[(loc_b.loc, f"{x} then meets '{b}' here ({loc_b.path})"),
+                                 (loc_yb.loc, f"{y} meets '{b}' first here ({loc_yb.path})"),
+                                 (loc_ya.loc, f"{y} then meets '{a}' here ({loc_ya.path})")],
+                    )
+        return barriers
+
+
+def _relative_keys(y: Y) -> set[str]:
+    """The relative ``{key}`` names a tree refers to (the keys a SubTree may remap)."""
+    found: set[str] = set()
+
+    def visit(node: Y) -> None:
+        if node.is_map:
+            for value in node.value.values():
+                visit(value)
+        elif node.is_seq:
+            for value in node.value:
+                visit(value)
+        elif isinstance(node.value, str) and node.value.startswith("{") and node.value.endswith("}"):
+            key = node.value[1:-1].strip()
+            if key and not key.startswith("/"):
+                found.add(key.split("/")[0])
+
+    visit(y)
+    return found
+
+
+def _barrier_order(root: NodeSpec) -> dict[tuple[str, str], tuple[NodeSpec, NodeSpec]]:
+    """Pairs (a, b) such that the agent may wait at barrier a before it waits at barrier b."""
+    pairs: dict[tuple[str, str], tuple[NodeSpec, NodeSpec]] = {}
+
+    def add(first: list[NodeSpec], second: list[NodeSpec]) -> None:
+        for p in first:
+            for q in second:
+                a, b = p.params["barrier"], q.params["barrier"]
+                if a != b:
+                    pairs.setdefault((a, b), (p, q))
+
+    def visit(node: NodeSpec) -> list[NodeSpec]:
+        inner = [s for child in node.children for s in visit(child)] if node.tag == "Parallel" else []
+        if node.tag == "Parallel":
+            return inner
+        if node.tag == "Sync":
+            below = visit(node.children[0]) if node.children else []
+            if node.params["mode"] is SyncMode.START:
+                add([node], below)
+            else:
+                add(below, [node])
+            return [*below, node]
+        seen: list[NodeSpec] = []
+        for child in node.children:
+            got = visit(child)
+            add(seen, got)
+            seen.extend(got)
+        return seen
+
+    visit(root)
+    return pairs

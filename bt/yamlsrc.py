@@ -1,0 +1,162 @@
+"""Safe YAML loading that keeps where every value came from.
+
+Only the plain YAML types are accepted (mappings, sequences, strings, numbers, booleans, null). Any tag that
+would construct a Python object (``!!python/object``, ``!!python/name`` ...) or any other custom tag is
+refused with its location; duplicate keys are errors, never a silent last-wins. The result is a tree of
+:class:`Y` values that carry their line and column, so later checks can point at the exact spot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from bt.errors import Location, SpecError, SpecErrors
+
+_SAFE_TAGS = {
+    "tag:yaml.org,2002:str",
+    "tag:yaml.org,2002:int",
+    "tag:yaml.org,2002:float",
+    "tag:yaml.org,2002:bool",
+    "tag:yaml.org,2002:null",
+    "tag:yaml.org,2002:map",
+    "tag:yaml.org,2002:seq",
+}
+
+
+@dataclass
+class Y:
+    """A YAML value with its location.
+
+    Attributes:
+        value: ``dict[str, Y]`` for a mapping, ``list[Y]`` for a sequence, else the Python scalar.
+        loc: Where the value starts.
+        key_locs: For a mapping, where each key starts.
+    """
+
+    value: Any
+    loc: Location
+    key_locs: dict[str, Location] = field(default_factory=dict)
+
+    @property
+    def is_map(self) -> bool:
+        return isinstance(self.value, dict)
+
+    @property
+    def is_seq(self) -> bool:
+        return isinstance(self.value, list)
+
+    def plain(self) -> Any:
+        """The value without locations (plain dicts, lists and scalars)."""
+        if isinstance(self.value, dict):
+            return {k: v.plain() for k, v in self.value.items()}
+        if isinstance(self.value, list):
+            return [v.plain() for v in self.value]
+        return self.value
+
+    def key_loc(self, key: str) -> Location:
+        return self.key_locs.get(key, self.loc)
+
+
+def _loc(file: str, mark: yaml.Mark | None) -> Location:
+    if mark is None:
+        return Location(file)
+    return Location(file, mark.line + 1, mark.column + 1)
+
+
+def load_text(text: str, file: str) -> Y:
+    """Parse YAML text into a located :class:`Y` tree.
+
+    Args:
+        text: The YAML document.
+        file: The file name used in error locations.
+
+    Raises:
+        SpecErrors: On a syntax error, an unsafe or unknown tag, a non-string key or a duplicate key.
+    """
+    loader = yaml.SafeLoader(text)
+    try:
+        try:
+            node = loader.get_single_node()
+        except yaml.MarkedYAMLError as exc:
+            mark = exc.problem_mark or exc.context_mark
+            problem = exc.problem or "invalid YAML"
+            context = f" {exc.context}" if exc.context else ""
+            raise SpecErrors(
+                [SpecError(_loc(file, mark), f"YAML syntax error: {problem}{context}")]
+            ) from None
+        except yaml.YAMLError as exc:
+            raise SpecErrors([SpecError(Location(file), f"YAML error: {exc}")]) from None
+        if node is None:
+            raise SpecErrors([SpecError(Location(file, 1, 1), "the file is empty")])
+        errors: list[SpecError] = []
+        result = _convert(node, loader, file, errors)
+        if errors:
+            raise SpecErrors(errors)
+        return result
+    finally:
+        loader.dispose()
+
+
+def load_file(path: str, display_name: str | None = None) -> Y:
+    """Read and parse a YAML file (see :func:`load_text`).
+
+    Raises:
+        SpecErrors: When the file cannot be read or is invalid.
+    """
+    name = display_name or path
+    try:
+        with open(path, encoding="utf-8") as handle:
+            text = handle.read()
+    except FileNotFoundError:
+        raise SpecErrors([SpecError(Location(name), "file not found")]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SpecErrors([SpecError(Location(name), f"cannot read file: {exc}")]) from None
+    return load_text(text, name)
+
+
+def _convert(node: yaml.Node, loader: yaml.SafeLoader, file: str, errors: list[SpecError]) -> Y:
+    loc = _loc(file, node.start_mark)
+    if node.tag not in _SAFE_TAGS:
+        errors.append(
+            SpecError(
+                loc,
+                f"YAML tag '{node.tag}' is not allowed: tree files hold data only and never construct objects",
+                hint="remove the tag",
+            )
+        )
+        return Y(None, loc)
+    if isinstance(node, yaml.MappingNode):
+        loader.flatten_mapping(node)
+        out: dict[str, Y] = {}
+        key_locs: dict[str, Location] = {}
+        for key_node, value_node in node.value:
+            key_loc = _loc(file, key_node.start_mark)
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag not in _SAFE_TAGS:
+                errors.append(SpecError(key_loc, "mapping keys must be plain names"))
+                continue
+            key = loader.construct_object(key_node)
+            if not isinstance(key, str):
+                key = str(key)
+            if key in out:
+                errors.append(
+                    SpecError(
+                        key_loc,
+                        f"duplicate key '{key}'",
+                        hint=f"first given at line {key_locs[key].line}",
+                    )
+                )
+                continue
+            key_locs[key] = key_loc
+            out[key] = _convert(value_node, loader, file, errors)
+        return Y(out, loc, key_locs)
+    if isinstance(node, yaml.SequenceNode):
+        return Y([_convert(item, loader, file, errors) for item in node.value], loc)
+    try:
+        value = loader.construct_object(node)
+    except yaml.YAMLError as exc:
+        errors.append(SpecError(loc, f"invalid value: {exc}"))
+        value = None
+    return Y(value, loc)
