@@ -1,0 +1,91 @@
+"""Franka Emika Panda from pybullet_data with a force-limited parallel gripper."""
+
+from __future__ import annotations
+
+import os
+from typing import ClassVar
+
+import numpy as np
+import pybullet_data
+
+from bt.sim.options import OptionSpec
+from bt.sim.robots.base import Robot
+
+ARM_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
+FINGER_JOINTS = ["panda_finger_joint1", "panda_finger_joint2"]
+HOME_POSITIONS = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+MAX_GRIPPER_WIDTH = 0.08
+
+
+class Panda(Robot):
+    """The Panda arm (fixed base) with a two-finger gripper.
+
+    The end-effector frame is the link ``panda_grasptarget`` (between the fingertips).
+    """
+
+    MODEL: ClassVar[str] = "panda"
+    FIXED_BASE: ClassVar[bool] = True
+    END_EFFECTOR: ClassVar[str] = "panda_grasptarget"
+    OPTIONS: ClassVar[dict[str, OptionSpec]] = {
+        "gripper_force": OptionSpec(float, 40.0, "force limit of each finger (N)"),
+        "home": OptionSpec(list, HOME_POSITIONS, "initial arm joint positions panda_joint1..7 (rad)"),
+    }
+    SKELETON: ClassVar[dict] = {
+        "arm": [(f"panda_link{i}", (0.0, 0.0, 0.0)) for i in range(0, 8)]
+        + [("panda_hand", (0.0, 0.0, 0.0)), ("panda_grasptarget", (0.0, 0.0, 0.0))],
+        "left_finger": [("panda_hand", (0.0, 0.0, 0.0)), ("panda_leftfinger", (0.0, 0.0, 0.05))],
+        "right_finger": [("panda_hand", (0.0, 0.0, 0.0)), ("panda_rightfinger", (0.0, 0.0, 0.05))],
+    }
+
+    def __init__(self, world, name, base, options) -> None:
+        super().__init__(world, name, base, options)
+        home = self.options["home"]
+        if len(home) != 7:
+            raise ValueError(f"robot {name!r}: option 'home' needs 7 joint positions, got {len(home)}")
+        if self.options["gripper_force"] <= 0:
+            raise ValueError(f"robot {name!r}: gripper_force must be > 0")
+        self.arm_joints = list(ARM_JOINTS)
+        self.reset_joint_positions(dict(zip(ARM_JOINTS, home, strict=True)))
+        self.reset_joint_positions(dict.fromkeys(FINGER_JOINTS, MAX_GRIPPER_WIDTH / 2))
+        self._gripper_target = MAX_GRIPPER_WIDTH
+
+    def urdf_path(self) -> str:
+        return os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
+
+    # ---------------------------------------------------------------- gripper
+    def set_gripper_width(self, width: float, force: float | None = None) -> None:
+        """Drive both fingers toward an opening of ``width`` (m, 0–0.08) with a finger force cap (N)."""
+        if not (0.0 <= width <= MAX_GRIPPER_WIDTH):
+            raise ValueError(f"gripper width must be in [0, {MAX_GRIPPER_WIDTH}] m, got {width}")
+        limit = self.options["gripper_force"] if force is None else float(force)
+        if limit <= 0:
+            raise ValueError(f"gripper force must be > 0, got {limit}")
+        self._gripper_target = float(width)
+        self.set_joint_position_targets(
+            dict.fromkeys(FINGER_JOINTS, width / 2.0), max_efforts=dict.fromkeys(FINGER_JOINTS, limit)
+        )
+
+    def open_gripper(self) -> None:
+        """Open fully (0.08 m)."""
+        self.set_gripper_width(MAX_GRIPPER_WIDTH)
+
+    def close_gripper(self, force: float | None = None) -> None:
+        """Close with the force limit (N per finger): the fingers stop on whatever they hold."""
+        self.set_gripper_width(0.0, force)
+
+    def gripper_width(self) -> float:
+        """Current opening between the fingers (m)."""
+        return float(np.sum(self.joint_positions(FINGER_JOINTS)))
+
+    @property
+    def gripper_target(self) -> float:
+        """Last commanded opening (m)."""
+        return self._gripper_target
+
+    def arm_positions(self) -> np.ndarray:
+        """(7,) arm joint positions (rad)."""
+        return self.joint_positions(ARM_JOINTS)
+
+    def transform_end_effector_to_world(self) -> np.ndarray:
+        """4x4 pose of ``panda_grasptarget`` in the world."""
+        return self.transform_link_to_world(self.END_EFFECTOR)

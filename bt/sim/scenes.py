@@ -1,0 +1,446 @@
+"""Scenes by name: objects, per-seed perturbations, cameras and success criteria measured from physics.
+
+Ground truth (object poses, sphere paths) is read here for criteria and tests only; leaves perceive
+through cameras (design §8).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+import pybullet as p
+
+from bt.sim import objects
+from bt.sim.camera import Camera
+from bt.sim.options import OptionSpec, resolve_options
+from bt.sim.transforms import matrix_to_pose, quaternion_yaw
+
+if TYPE_CHECKING:
+    from bt.sim.robots.base import Robot
+    from bt.sim.world import World
+
+
+class Scene:
+    """Base class of scenes (one instance per world). No pybullet calls in ``__init__``."""
+
+    NAME: ClassVar[str] = ""
+    OPTIONS: ClassVar[dict[str, OptionSpec]] = {}
+
+    def __init__(self, world: World, options: dict) -> None:
+        self.world = world
+        self.options: dict[str, Any] = resolve_options(self.OPTIONS, options, f"scene {self.NAME!r}")
+
+    def build(self) -> None:
+        """Load the plane and objects; apply per-seed perturbations with ``world.rng``."""
+
+    def default_base(self, agent: str, index: int, model: str) -> list[float]:
+        """Base ``[x, y, z, yaw_deg]`` for the ``index``-th robot when the scenario gives none."""
+        return [0.0, 2.0 * index, 0.0, 0.0]
+
+    def on_robots_added(self) -> None:
+        """Called once after every robot is in."""
+
+    def pre_step(self) -> None:
+        """Called before every physics step (kinematic objects move here)."""
+
+    def on_step(self) -> None:
+        """Called after every physics step: update criteria from physics (keep it cheap)."""
+
+    def criteria(self) -> dict[str, float | int | bool | str]:
+        """Criteria measured so far (JSON-serialisable)."""
+        return {}
+
+    def success(self) -> bool | None:
+        """Verdict from the criteria; None when the scene has none."""
+        return None
+
+    def chase_view(self) -> tuple[np.ndarray, float, float, float]:
+        """Recording camera: (look-at point m, distance m, yaw deg, pitch deg)."""
+        return np.array([0.0, 0.0, 0.3]), 2.0, 45.0, -30.0
+
+    def robots_of_model(self, model: str) -> list[Robot]:
+        return [r for r in self.world.robots.values() if r.MODEL == model]
+
+
+class EmptyScene(Scene):
+    """A ground plane; no criteria."""
+
+    NAME: ClassVar[str] = "empty"
+    OPTIONS: ClassVar[dict[str, OptionSpec]] = {}
+
+    def build(self) -> None:
+        objects.add_plane(self.world)
+
+    def chase_view(self) -> tuple[np.ndarray, float, float, float]:
+        robots = list(self.world.robots.values())
+        if robots:
+            target = np.mean([r.transform_base_to_world()[:3, 3] for r in robots], axis=0)
+            return target, 2.0, 45.0, -30.0
+        return super().chase_view()
+
+
+# --------------------------------------------------------------------------- basket carry
+#: Arm joints of the prototype's hook (design §7), left arm; for tests and docs only.
+REFERENCE_HOOK_LEFT_ARM = {
+    "LShoulderPitch": 0.42,
+    "LShoulderRoll": 0.0,
+    "LElbowYaw": -0.15,
+    "LElbowRoll": -1.54,
+    "LWristYaw": 0.0,
+}
+
+
+class BasketCarryScene(Scene):
+    """Two humanoids carry a basket by its handle (design §7, §8).
+
+    The robots start at observing poses (facing the basket along its handle axis, about 0.7 m off)
+    computed from the nominal basket pose, so their initial placement reveals nothing of the per-seed
+    perturbation. ``reference_grasp_poses()`` gives the prototype's carrying poses for tests only.
+    """
+
+    NAME: ClassVar[str] = "basket_carry"
+    OPTIONS: ClassVar[dict[str, OptionSpec]] = {
+        "basket_position": OptionSpec(list, [0.0, 0.0], "nominal basket floor centre [x, y] (m)"),
+        "basket_yaw_deg": OptionSpec(float, 0.0, "nominal heading of the handle axis (deg)"),
+        "position_noise": OptionSpec(float, 0.03, "per-seed basket offset, uniform +- (m)"),
+        "yaw_noise_deg": OptionSpec(float, 15.0, "per-seed basket rotation, uniform +- (deg)"),
+        "depth_noise_std": OptionSpec(float, 0.001, "depth noise sigma of robot cameras (m)"),
+        "observe_distance": OptionSpec(
+            float, 0.70, "default robot distance from the basket along the handle (m)"
+        ),
+        "solver_iterations": OptionSpec(int, 100, "pybullet solver iterations (the carry needs ~100)"),
+        "lift_threshold": OptionSpec(float, 0.05, "lift that counts as lifted (m)"),
+        "carry_threshold": OptionSpec(float, 1.0, "horizontal distance that counts as carried (m)"),
+    }
+    SIDEWAYS_OFFSET: ClassVar[float] = 0.064
+    GRASP_DISTANCE: ClassVar[float] = 0.185
+
+    def build(self) -> None:
+        world, options = self.world, self.options
+        if len(options["basket_position"]) != 2:
+            raise ValueError("scene 'basket_carry': basket_position must be [x, y]")
+        p.setPhysicsEngineParameter(
+            numSolverIterations=options["solver_iterations"], physicsClientId=world.client
+        )
+        objects.add_plane(world)
+        self.nominal_xy = np.array(options["basket_position"], dtype=float)
+        self.nominal_yaw = float(np.radians(options["basket_yaw_deg"]))
+        offset = world.rng.uniform(-options["position_noise"], options["position_noise"], 2)
+        turn = np.radians(world.rng.uniform(-options["yaw_noise_deg"], options["yaw_noise_deg"]))
+        self.basket = objects.add_basket(world, tuple(self.nominal_xy + offset), self.nominal_yaw + turn)
+        self._lifted = False
+        self._max_lift = 0.0
+        self._max_carried = 0.0
+        self._max_tilt = 0.0
+        self._dropped = False
+        self._airborne_steps = 0
+        self._robot_contact_steps = 0
+        self._start: np.ndarray | None = None
+
+    def _basket_frame_pose(self, x: float, y: float, yaw_offset: float, *, nominal: bool) -> list[float]:
+        if nominal:
+            centre, yaw = self.nominal_xy, self.nominal_yaw
+        else:
+            transform = self.basket.transform_basket_to_world()
+            centre, yaw = transform[:2, 3], quaternion_yaw(matrix_to_pose(transform)[1])
+        c, s = np.cos(yaw), np.sin(yaw)
+        return [centre[0] + c * x - s * y, centre[1] + s * x + c * y, yaw + yaw_offset]
+
+    def default_base(self, agent: str, index: int, model: str) -> list[float]:
+        if index > 1:
+            return super().default_base(agent, index, model)
+        side = -1.0 if index == 0 else 1.0
+        x, y, yaw = self._basket_frame_pose(
+            side * self.options["observe_distance"],
+            side * self.SIDEWAYS_OFFSET,
+            0.0 if index == 0 else np.pi,
+            nominal=True,
+        )
+        return [x, y, 0.0, float(np.degrees(yaw))]
+
+    def reference_grasp_poses(self) -> list[np.ndarray]:
+        """Prototype carry poses ``[x, y, yaw]`` (m, m, rad) for robots 0 and 1 — ground truth, tests only.
+
+        Robot 0 stands at -x of the handle, robot 1 at +x, both 0.185 m from the centre, 0.064 m sideways,
+        facing each other; each hooks with its left arm (``REFERENCE_HOOK_LEFT_ARM``).
+        """
+        return [
+            np.array(
+                self._basket_frame_pose(-self.GRASP_DISTANCE, -self.SIDEWAYS_OFFSET, 0.0, nominal=False)
+            ),
+            np.array(
+                self._basket_frame_pose(self.GRASP_DISTANCE, self.SIDEWAYS_OFFSET, np.pi, nominal=False)
+            ),
+        ]
+
+    def on_robots_added(self) -> None:
+        self._robots = list(self.world.robots.values())
+        for robot in self._robots:
+            for camera in robot.cameras.values():
+                camera.depth_noise_std = self.options["depth_noise_std"]
+        self._start = self._basket_position()
+        self._rest_height = float(self._start[2])
+
+    def _basket_position(self) -> np.ndarray:
+        return self.basket.transform_basket_to_world()[:3, 3]
+
+    def on_step(self) -> None:
+        if self._start is None:
+            return
+        client, basket = self.world.client, self.basket.body_id
+        transform = self.basket.transform_basket_to_world()
+        position = transform[:3, 3]
+        lift = float(position[2] - self._rest_height)
+        self._max_lift = max(self._max_lift, lift)
+        if lift >= self.options["lift_threshold"]:
+            self._lifted = True
+            self._max_tilt = max(
+                self._max_tilt, float(np.degrees(np.arccos(np.clip(transform[2, 2], -1, 1))))
+            )
+            self._max_carried = max(self._max_carried, float(np.hypot(*(position[:2] - self._start[:2]))))
+        touched = any(p.getContactPoints(basket, r.body_id, physicsClientId=client) for r in self._robots)
+        # A drop: the basket in the air (> 2 cm up) touched by no robot for 0.1 s.
+        if lift > 0.02 and not touched:
+            self._airborne_steps += 1
+            if self._airborne_steps >= 0.1 * self.world.physics_hz:
+                self._dropped = True
+        else:
+            self._airborne_steps = 0
+        for i, first in enumerate(self._robots):
+            for second in self._robots[i + 1 :]:
+                if p.getContactPoints(first.body_id, second.body_id, physicsClientId=client):
+                    self._robot_contact_steps += 1
+
+    def criteria(self) -> dict[str, float | int | bool | str]:
+        position = self._basket_position() if self._start is not None else np.zeros(3)
+        start = self._start if self._start is not None else position
+        return {
+            "basket_max_lift_m": round(self._max_lift, 4),
+            "basket_carried_m": round(self._max_carried, 4),
+            "basket_final_displacement_m": round(float(np.hypot(*(position[:2] - start[:2]))), 4),
+            "basket_max_tilt_deg": round(self._max_tilt, 2),
+            "basket_lifted": self._lifted,
+            "basket_dropped": self._dropped,
+            "robot_robot_contact_steps": self._robot_contact_steps,
+        }
+
+    def success(self) -> bool | None:
+        return bool(
+            self._max_lift >= self.options["lift_threshold"]
+            and self._max_carried >= self.options["carry_threshold"]
+            and not self._dropped
+            and self._robot_contact_steps == 0
+        )
+
+    def chase_view(self) -> tuple[np.ndarray, float, float, float]:
+        target = self._basket_position() + np.array([0.0, 0.0, 0.15])
+        yaw = float(np.degrees(self.nominal_yaw)) + 90.0 - 35.0
+        return target, 1.6, yaw, -25.0
+
+
+# --------------------------------------------------------------------------- pick and place
+class PickAndPlaceScene(Scene):
+    """A Panda moves the banana from a table into a tray while two spheres fly through (design §8).
+
+    Layout (world frame, arm base at the origin facing +x): table top 0.10 m high at (0.55, -0.30),
+    tray at (0.45, 0.40), spheres inside x 0.25–0.95, z 0.2–0.6 m. Sphere ``sphere_red`` crosses the
+    banana->tray route on most seeds; ``sphere_blue`` wanders and visits a point the wall hides from
+    the ``scene`` camera. Cameras: ``scene`` (front, above) and ``side``.
+    """
+
+    NAME: ClassVar[str] = "pick_and_place"
+    OPTIONS: ClassVar[dict[str, OptionSpec]] = {
+        "depth_noise_std": OptionSpec(float, 0.001, "depth noise sigma of the scene cameras (m)"),
+        "spheres": OptionSpec(bool, True, "add the two moving spheres"),
+        "crossing_probability": OptionSpec(
+            float, 0.85, "chance per seed that the red sphere crosses the route"
+        ),
+        "speed_range": OptionSpec(list, [0.3, 0.8], "sphere speed range [min, max] (m/s)"),
+        "camera_size": OptionSpec(list, [320, 240], "scene camera image size [width, height] (px)"),
+    }
+    TABLE_XY: ClassVar[tuple[float, float]] = (0.55, -0.30)
+    TABLE_HEIGHT: ClassVar[float] = 0.10
+    TRAY_XY: ClassVar[tuple[float, float]] = (0.45, 0.40)
+
+    def build(self) -> None:
+        world, rng, options = self.world, self.world.rng, self.options
+        low, high = options["speed_range"]
+        if not (0 < low <= high):
+            raise ValueError(
+                f"scene 'pick_and_place': speed_range must be 0 < min <= max, got {options['speed_range']}"
+            )
+        objects.add_plane(world)
+        objects.add_table(world, self.TABLE_XY, (0.30, 0.30), self.TABLE_HEIGHT)
+        self.tray = objects.add_tray(world, self.TRAY_XY)
+        banana_xy = np.array(self.TABLE_XY) + rng.uniform(-0.03, 0.03, 2)
+        banana_yaw = float(rng.uniform(-np.pi, np.pi))
+        self.banana_start = np.array([*banana_xy, self.TABLE_HEIGHT + objects.BANANA_RADIUS + 0.002])
+        objects.add_banana(world, tuple(self.banana_start), banana_yaw)
+        self.route = np.array(
+            [[*self.TABLE_XY, 0.30], [*self.TRAY_XY, 0.30]]
+        )  # nominal carry route at travel height (m)
+        eye = np.array([1.6, 0.05, 1.15])
+        hide_point = np.array([0.55, 0.85, 0.35])
+        self.spheres: list[objects.MovingSphere] = []
+        if options["spheres"]:
+            radius_red = float(rng.uniform(0.06, 0.08))
+            radius_blue = float(rng.uniform(0.05, radius_red - 0.008))
+            self.red_crosses = bool(rng.uniform() < options["crossing_probability"])
+            red_points = []
+            for k in range(6):
+                far = [rng.uniform(0.8, 0.95), rng.uniform(-0.3, 0.45), rng.uniform(0.25, 0.5)]
+                near = [rng.uniform(0.28, 0.38), rng.uniform(-0.25, 0.35), rng.uniform(0.2, 0.4)]
+                red_points.append(far if (k % 2 == 0 or not self.red_crosses) else near)
+            blue_points = [hide_point]
+            for _ in range(4):
+                blue_points.append([rng.uniform(0.62, 0.9), rng.uniform(-0.4, 0.8), rng.uniform(0.25, 0.55)])
+            red = objects.MovingSphere(
+                world,
+                "sphere_red",
+                radius_red,
+                (0.9, 0.1, 0.1, 1.0),
+                np.array(red_points),
+                rng.uniform(low, high, 6),
+            )
+            blue = objects.MovingSphere(
+                world,
+                "sphere_blue",
+                radius_blue,
+                (0.1, 0.3, 0.95, 1.0),
+                np.array(blue_points),
+                rng.uniform(low, high, 5),
+            )
+            self.spheres = [red, blue]
+            self.hide_point = hide_point
+        # The wall stands between the scene camera and the hide point, 20 % of the way to the camera.
+        direction = eye - hide_point
+        wall_xy = hide_point[:2] + 0.20 * direction[:2]
+        wall_yaw = float(np.arctan2(direction[1], direction[0]))
+        objects.add_wall(world, (wall_xy[0], wall_xy[1], 0.3), (0.01, 0.13, 0.3), yaw=wall_yaw)
+        width, height = (int(v) for v in options["camera_size"])
+        noise = options["depth_noise_std"]
+        world.add_camera(
+            "scene",
+            Camera(
+                world,
+                width=width,
+                height=height,
+                vertical_fov_deg=55.0,
+                near=0.1,
+                far=4.0,
+                eye=tuple(eye),
+                target=(0.45, 0.05, 0.2),
+                depth_noise_std=noise,
+            ),
+        )
+        world.add_camera(
+            "side",
+            Camera(
+                world,
+                width=width,
+                height=height,
+                vertical_fov_deg=55.0,
+                near=0.1,
+                far=4.0,
+                eye=(0.5, -1.45, 0.9),
+                target=(0.5, 0.15, 0.25),
+                depth_noise_std=noise,
+            ),
+        )
+        self._arm: Robot | None = None
+        self._contact_steps = 0
+        self._contact_events = 0
+        self._in_contact = False
+        self._min_distance = float("inf")
+        self._banana_dropped_to_floor = False
+        for sphere in self.spheres:
+            sphere.move_to_time(0.0)
+
+    def default_base(self, agent: str, index: int, model: str) -> list[float]:
+        return [0.0, 1.5 * index, 0.0, 0.0]
+
+    def route_crossings(self, clearance: float = 0.05) -> list[str]:
+        """Spheres whose path comes within radius + ``clearance`` of the nominal route (sampled, 0.2 s)."""
+        names = []
+        a, b = self.route
+        for sphere in self.spheres:
+            times = np.arange(0.0, sphere.period, 0.02)
+            points = np.array([sphere.position_at(t) for t in times])
+            along = np.clip((points - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+            distance = np.linalg.norm(points - (a + along[:, None] * (b - a)), axis=1)
+            if np.min(distance) <= sphere.radius + clearance:
+                names.append(sphere.name)
+        return names
+
+    def on_robots_added(self) -> None:
+        arms = self.robots_of_model("panda")
+        self._arm = arms[0] if arms else None
+        self._crossing = self.route_crossings()
+
+    def pre_step(self) -> None:
+        next_time = (self.world.step_count + 1) / self.world.physics_hz
+        for sphere in self.spheres:
+            sphere.move_to_time(next_time)
+
+    def on_step(self) -> None:
+        if self._arm is None:
+            return
+        client = self.world.client
+        touching = any(
+            p.getContactPoints(self._arm.body_id, s.body_id, physicsClientId=client) for s in self.spheres
+        )
+        if touching:
+            self._contact_steps += 1
+            if not self._in_contact:
+                self._contact_events += 1
+        self._in_contact = touching
+        if self.world.step_count % 4 == 0:
+            for sphere in self.spheres:
+                for point in p.getClosestPoints(
+                    self._arm.body_id, sphere.body_id, 0.5, physicsClientId=client
+                ):
+                    self._min_distance = min(self._min_distance, float(point[8]))
+
+    def banana_position(self) -> np.ndarray:
+        """Ground-truth banana centre of mass (m) (criteria and tests)."""
+        return self.world.ground_truth_pose("banana")[0]
+
+    def criteria(self) -> dict[str, float | int | bool | str]:
+        position = self.banana_position()
+        linear, angular = self.world.ground_truth_velocity("banana")
+        resting = bool(np.linalg.norm(linear) < 0.02 and np.linalg.norm(angular) < 0.2)
+        return {
+            "banana_in_tray": self.tray.contains(position),
+            "banana_resting": resting,
+            "banana_height_m": round(float(position[2]), 4),
+            "arm_sphere_contact_events": self._contact_events,
+            "arm_sphere_contact_steps": self._contact_steps,
+            "min_arm_sphere_distance_m": round(self._min_distance, 4)
+            if np.isfinite(self._min_distance)
+            else -1.0,
+            "spheres_crossing_route": len(getattr(self, "_crossing", [])),
+        }
+
+    def success(self) -> bool | None:
+        c = self.criteria()
+        return bool(c["banana_in_tray"] and c["banana_resting"] and c["arm_sphere_contact_events"] == 0)
+
+    def chase_view(self) -> tuple[np.ndarray, float, float, float]:
+        return np.array([0.4, 0.05, 0.25]), 1.7, 50.0, -32.0
+
+
+SCENES: dict[str, type[Scene]] = {
+    EmptyScene.NAME: EmptyScene,
+    BasketCarryScene.NAME: BasketCarryScene,
+    PickAndPlaceScene.NAME: PickAndPlaceScene,
+}
+
+__all__ = [
+    "SCENES",
+    "BasketCarryScene",
+    "EmptyScene",
+    "PickAndPlaceScene",
+    "Scene",
+    "REFERENCE_HOOK_LEFT_ARM",
+]

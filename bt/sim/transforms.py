@@ -1,0 +1,35 @@
+"""Small rigid-transform helpers (pybullet quaternions are x, y, z, w)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+def pose_to_matrix(position, quaternion_xyzw) -> np.ndarray:
+    """Return the 4x4 homogeneous matrix of a position (m) and an x-y-z-w quaternion."""
+    matrix = np.eye(4)
+    matrix[:3, :3] = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float)).as_matrix()
+    matrix[:3, 3] = np.asarray(position, dtype=float)
+    return matrix
+
+
+def matrix_to_pose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Split a 4x4 homogeneous matrix into a position (m) and an x-y-z-w quaternion."""
+    return np.array(matrix[:3, 3], dtype=float), Rotation.from_matrix(matrix[:3, :3]).as_quat()
+
+
+def yaw_quaternion(yaw_rad: float) -> np.ndarray:
+    """Return the x-y-z-w quaternion of a rotation by ``yaw_rad`` about world z."""
+    return np.array([0.0, 0.0, np.sin(yaw_rad / 2.0), np.cos(yaw_rad / 2.0)])
+
+
+def quaternion_yaw(quaternion_xyzw) -> float:
+    """Return the heading (rad) of an x-y-z-w quaternion: the angle of its x axis in the world x-y plane."""
+    x_axis = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float)).apply([1.0, 0.0, 0.0])
+    return float(np.arctan2(x_axis[1], x_axis[0]))
+
+
+def wrap_angle(angle_rad: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return float((angle_rad + np.pi) % (2.0 * np.pi) - np.pi)
