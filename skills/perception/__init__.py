@@ -1,0 +1,1 @@
+"""Point-cloud processing for perception leaves (numpy/scipy/OpenCV only)."""

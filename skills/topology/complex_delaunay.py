@@ -1,0 +1,260 @@
+"""Filtered Delaunay complex of a 3-D point cloud and its Betti curve.
+
+The complex ``K_d`` of a cloud is the set of Delaunay simplices (vertices, edges, triangles, tetrahedra)
+whose edges are all at most ``d`` long. Every simplex gets a filtration value, the length of its longest
+edge, so ``K_d`` for any ``d`` is a threshold on precomputed arrays.
+
+Betti numbers of every ``K_d`` come without any linear algebra, because ``K_d`` lives in a triangulation
+of the 3-sphere (the Delaunay tetrahedra plus a cone over the hull to a point at infinity):
+
+* ``beta0(d)``: vertices minus the edges of a minimum spanning forest of the 1-skeleton that are ``<= d``.
+* ``beta2(d)``: components of the complement minus one (Alexander duality). The complement is the dual
+  graph of the tetrahedra not in ``K_d`` plus the infinite node, linked through triangles not in ``K_d``;
+  its components for all ``d`` at once come from one maximum spanning forest of the dual graph.
+* ``beta3 = 0`` (a 3-chain of an embedded complex with no boundary is zero), so Euler's relation gives
+  ``beta1 = beta0 + beta2 - (V - E + T - Tet)``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
+from scipy.spatial import Delaunay
+
+_FACES_OPPOSITE = ((1, 2, 3), (0, 2, 3), (0, 1, 3), (0, 1, 2))
+_TET_EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
+
+
+@dataclass(frozen=True)
+class DelaunayComplex:
+    """Delaunay simplices of a cloud with their filtration values (longest edge, metres).
+
+    Attributes:
+        points: (n, 3) vertex coordinates in the input frame, metres.
+        vertex_used: (n,) bool, the vertex is part of the triangulation (qhull drops duplicates).
+        edge_cap: edges, and the edge ids of triangles, are only stored up to this length (metres).
+        edges: (E, 2) vertex ids, ``edges[:, 0] < edges[:, 1]``, sorted by ``edge_keys``.
+        edge_keys: (E,) int64 ``u * n + v``, ascending.
+        edge_lengths: (E,) metres.
+        tri_vertices: (T, 3) vertex ids of every Delaunay triangle.
+        tri_weights: (T,) longest edge, metres.
+        tri_edges: (T, 3) edge ids, ``-1`` for triangles longer than ``edge_cap``.
+        tri_tets: (T, 2) the two tetrahedra on either side; ``n_tets`` stands for infinity.
+        tet_vertices: (M, 4) vertex ids.
+        tet_weights: (M,) longest edge, metres.
+        qhull_seconds: wall time of the Delaunay call alone.
+    """
+
+    points: np.ndarray
+    vertex_used: np.ndarray
+    edge_cap: float
+    edges: np.ndarray
+    edge_keys: np.ndarray
+    edge_lengths: np.ndarray
+    tri_vertices: np.ndarray
+    tri_weights: np.ndarray
+    tri_edges: np.ndarray
+    tri_tets: np.ndarray
+    tet_vertices: np.ndarray
+    tet_weights: np.ndarray
+    qhull_seconds: float = 0.0
+
+    @property
+    def n_points(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_tets(self) -> int:
+        return int(self.tet_vertices.shape[0])
+
+    def edge_ids(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Ids of the stored edges {u, v} (vertex id arrays of equal shape); -1 where absent."""
+        lo = np.minimum(u, v).astype(np.int64)
+        hi = np.maximum(u, v).astype(np.int64)
+        keys = lo * self.n_points + hi
+        pos = np.searchsorted(self.edge_keys, keys)
+        pos_clipped = np.minimum(pos, max(len(self.edge_keys) - 1, 0))
+        found = (
+            (pos < len(self.edge_keys)) & (self.edge_keys[pos_clipped] == keys)
+            if len(self.edge_keys)
+            else (np.zeros(keys.shape, bool))
+        )
+        return np.where(found, pos_clipped, -1)
+
+
+def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayComplex:
+    """Delaunay-triangulate a cloud and tabulate its simplices.
+
+    Args:
+        points: (n, 3) finite coordinates, metres, n >= 5 and not all coplanar.
+        edge_cap: longest edge (metres) any complex built from this table will use; longer edges are
+            not tabulated (saves the dominant sort), triangles and tetrahedra are always all kept.
+
+    Returns:
+        The tabulated complex.
+
+    Raises:
+        ValueError: on a bad shape, non-finite values, too few or degenerate points, or edge_cap <= 0.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"points must have shape (n, 3), got {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise ValueError("points contain NaN or infinite values")
+    if points.shape[0] < 5:
+        raise ValueError(f"need at least 5 points for a 3-D Delaunay triangulation, got {points.shape[0]}")
+    if not edge_cap > 0:
+        raise ValueError(f"edge_cap must be positive, got {edge_cap}")
+    started = time.perf_counter()
+    try:
+        tri = Delaunay(points)
+    except Exception as error:  # qhull raises its own QhullError type
+        raise ValueError(
+            f"Delaunay triangulation failed (coplanar or degenerate points?): {error}"
+        ) from error
+    qhull_seconds = time.perf_counter() - started
+    n = points.shape[0]
+    tets = tri.simplices.astype(np.int64)
+    neighbours = tri.neighbors.astype(np.int64)
+    n_tets = tets.shape[0]
+    vertex_used = np.zeros(n, dtype=bool)
+    vertex_used[tets.ravel()] = True
+
+    tet_edge_a = tets[:, [a for a, _ in _TET_EDGES]]
+    tet_edge_b = tets[:, [b for _, b in _TET_EDGES]]
+    tet_edge_len = np.linalg.norm(points[tet_edge_a] - points[tet_edge_b], axis=2)
+    tet_weights = tet_edge_len.max(axis=1)
+
+    # Each interior triangle is seen from both tetrahedra: keep it once, from the lower tet id.
+    tet_ids = np.arange(n_tets)
+    tri_blocks, side_blocks = [], []
+    for opposite, face in enumerate(_FACES_OPPOSITE):
+        other = neighbours[:, opposite]
+        keep = (other == -1) | (tet_ids < other)
+        tri_blocks.append(tets[keep][:, face])
+        side_blocks.append(
+            np.stack([tet_ids[keep], np.where(other[keep] == -1, n_tets, other[keep])], axis=1)
+        )
+    tri_vertices = np.sort(np.concatenate(tri_blocks), axis=1)
+    tri_tets = np.concatenate(side_blocks)
+    p0, p1, p2 = (points[tri_vertices[:, k]] for k in range(3))
+    tri_edge_len = np.stack(
+        [np.linalg.norm(p0 - p1, axis=1), np.linalg.norm(p0 - p2, axis=1), np.linalg.norm(p1 - p2, axis=1)],
+        axis=1,
+    )
+    tri_weights = tri_edge_len.max(axis=1)
+
+    short = tet_edge_len <= edge_cap
+    lo = np.minimum(tet_edge_a[short], tet_edge_b[short])
+    hi = np.maximum(tet_edge_a[short], tet_edge_b[short])
+    edge_keys = np.unique(lo * n + hi)
+    edges = np.stack([edge_keys // n, edge_keys % n], axis=1)
+    edge_lengths = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+
+    tri_edges = np.full((tri_vertices.shape[0], 3), -1, dtype=np.int64)
+    capped = tri_weights <= edge_cap
+    tv = tri_vertices[capped]
+    pair_keys = np.stack([tv[:, 0] * n + tv[:, 1], tv[:, 0] * n + tv[:, 2], tv[:, 1] * n + tv[:, 2]], axis=1)
+    tri_edges[capped] = np.searchsorted(edge_keys, pair_keys)
+
+    return DelaunayComplex(
+        points=points,
+        vertex_used=vertex_used,
+        edge_cap=float(edge_cap),
+        edges=edges,
+        edge_keys=edge_keys,
+        edge_lengths=edge_lengths,
+        tri_vertices=tri_vertices,
+        tri_weights=tri_weights,
+        tri_edges=tri_edges,
+        tri_tets=tri_tets,
+        tet_vertices=tets,
+        tet_weights=tet_weights,
+        qhull_seconds=qhull_seconds,
+    )
+
+
+def complement_regions(cx: DelaunayComplex, triangle_in_complex: np.ndarray) -> tuple[int, np.ndarray]:
+    """Components of the complement of a subcomplex in the 3-sphere.
+
+    Args:
+        cx: the tabulated complex.
+        triangle_in_complex: (T,) bool, triangles of the subcomplex (any tetrahedron whose triangles are all
+            in the subcomplex forms its own region, which is what dropping tetrahedra means).
+
+    Returns:
+        (number of regions, (n_tets + 1,) region label of every tetrahedron and of infinity, last entry).
+    """
+    open_tris = ~triangle_in_complex
+    a, b = cx.tri_tets[open_tris, 0], cx.tri_tets[open_tris, 1]
+    size = cx.n_tets + 1
+    graph = coo_matrix((np.ones(len(a), dtype=np.int8), (a, b)), shape=(size, size)).tocsr()
+    return connected_components(graph, directed=False)
+
+
+@dataclass(frozen=True)
+class BettiCurve:
+    """Betti numbers of ``K_d`` sampled at edge lengths ``d`` (metres)."""
+
+    d: np.ndarray
+    beta0: np.ndarray
+    beta1: np.ndarray
+    beta2: np.ndarray
+
+
+def betti_curve(cx: DelaunayComplex, d_values: np.ndarray) -> BettiCurve:
+    """Betti numbers beta0..beta2 of ``K_d`` for every ``d`` in ``d_values`` (all <= ``cx.edge_cap``).
+
+    Args:
+        cx: the tabulated complex.
+        d_values: (k,) edge lengths, metres.
+
+    Returns:
+        The sampled curve.
+
+    Raises:
+        ValueError: if a value exceeds the complex's edge cap.
+    """
+    d_values = np.asarray(d_values, dtype=np.float64)
+    if np.any(d_values > cx.edge_cap * (1 + 1e-12)):
+        raise ValueError(f"d values must be <= the complex edge cap {cx.edge_cap}")
+    n = cx.n_points
+    n_vertices = int(cx.vertex_used.sum())
+    primal = coo_matrix((cx.edge_lengths, (cx.edges[:, 0], cx.edges[:, 1])), shape=(n, n)).tocsr()
+    forest_lengths = np.sort(minimum_spanning_tree(primal).data)
+    beta0 = n_vertices - np.searchsorted(forest_lengths, d_values, side="right")
+
+    # Maximum spanning forest of the dual graph; only the hull triangles can repeat a node pair (tet, inf).
+    weights = cx.tri_weights
+    a, b = cx.tri_tets[:, 0], cx.tri_tets[:, 1]
+    hull = b == cx.n_tets
+    keep = ~hull
+    if hull.any():
+        hull_ids = np.flatnonzero(hull)
+        order = np.lexsort((-weights[hull_ids], a[hull_ids]))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = a[hull_ids][order][1:] != a[hull_ids][order][:-1]
+        keep = keep.copy()
+        keep[hull_ids[order][first]] = True
+    kept_weights = weights[keep]
+    rank_desc = np.empty(len(kept_weights), dtype=np.float64)
+    rank_desc[np.argsort(-kept_weights, kind="stable")] = np.arange(1, len(kept_weights) + 1)
+    size = cx.n_tets + 1
+    dual = coo_matrix((rank_desc, (a[keep], b[keep])), shape=(size, size)).tocsr()
+    forest_ranks = minimum_spanning_tree(dual).data.astype(np.int64)
+    weights_by_rank = np.sort(kept_weights)[::-1]
+    forest_weights = np.sort(weights_by_rank[forest_ranks - 1])
+    open_forest = len(forest_weights) - np.searchsorted(forest_weights, d_values, side="right")
+
+    n_edges = np.searchsorted(np.sort(cx.edge_lengths), d_values, side="right")
+    n_tris = np.searchsorted(np.sort(cx.tri_weights), d_values, side="right")
+    n_tets = np.searchsorted(np.sort(cx.tet_weights), d_values, side="right")
+    regions = size - open_forest - n_tets
+    beta2 = regions - 1
+    euler = n_vertices - n_edges + n_tris - n_tets
+    beta1 = beta0 + beta2 - euler
+    return BettiCurve(d=d_values, beta0=beta0, beta1=beta1, beta2=beta2)

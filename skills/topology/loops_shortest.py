@@ -1,0 +1,177 @@
+"""Shortest loops of a first-homology basis on an annotated graph.
+
+Candidates (Dey, Sun, Wang 2010, "Approximating loops in a shortest homology basis from point data"):
+for a source vertex ``p`` with shortest-path tree ``T_p`` and every edge ``uv`` not in ``T_p``, the loop
+``path(p, u) + uv + path(v, p)`` of length ``dist(u) + |uv| + dist(v)`` and class
+``A_p(u) + a(uv) + A_p(v)``, where ``A_p`` sums annotations along tree paths. Over all sources these
+candidates contain a shortest homology basis, and the matroid greedy (shortest first, keep if independent
+over Z2) picks one. Per source only the shortest candidate of each class is kept, and by the matroid
+exchange property the greedy over the union of per-source greedy bases equals the greedy over all
+candidates, so that is what is merged.
+
+Guarantee with a subset ``S`` of sources: if ``r`` is the largest graph distance from a vertex of an
+optimal basis loop to its nearest source, the k-th selected length is at most ``L_k + 2 r`` (``L_k`` the
+k-th length of a shortest basis); it is exact when ``S`` contains a vertex of every optimal loop, in
+particular with every vertex as a source.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One candidate loop: source vertex, closing edge, length bound (metres) and Z2 class."""
+
+    source: int
+    edge: int
+    length: float
+    cls: np.ndarray
+
+
+@dataclass(frozen=True)
+class SourceTrees:
+    """Shortest-path trees from a list of sources (rows)."""
+
+    sources: np.ndarray
+    dist: np.ndarray
+    pred: np.ndarray
+
+
+def graph_from_edges(n_points: int, edges: np.ndarray, lengths: np.ndarray) -> csr_matrix:
+    """Symmetric CSR adjacency with edge lengths (metres)."""
+    rows = np.concatenate([edges[:, 0], edges[:, 1]])
+    cols = np.concatenate([edges[:, 1], edges[:, 0]])
+    return csr_matrix((np.concatenate([lengths, lengths]), (rows, cols)), shape=(n_points, n_points))
+
+
+def shortest_path_trees(graph: csr_matrix, sources: np.ndarray) -> SourceTrees:
+    """Dijkstra from each source (one scipy call)."""
+    dist, pred = dijkstra(graph, directed=False, indices=sources, return_predecessors=True)
+    return SourceTrees(sources=np.asarray(sources), dist=np.atleast_2d(dist), pred=np.atleast_2d(pred))
+
+
+def _tree_path_classes(pred: np.ndarray, source: int, parent_edge: np.ndarray, annotation: np.ndarray):
+    """XOR of edge annotations from every vertex up to the root (pointer doubling)."""
+    n = pred.shape[0]
+    reachable = pred >= 0
+    parent = np.where(reachable, pred, np.arange(n))
+    parent[source] = source
+    acc = np.zeros((n, annotation.shape[1]), dtype=np.uint64)
+    acc[reachable] = annotation[parent_edge[reachable]]
+    while True:
+        grand = parent[parent]
+        if np.array_equal(grand, parent):
+            return acc
+        acc ^= acc[parent]
+        parent = grand
+
+
+def per_source_bases(
+    trees: SourceTrees,
+    edges: np.ndarray,
+    lengths: np.ndarray,
+    annotation: np.ndarray,
+    edge_id,
+    independence_words: int,
+) -> list[Candidate]:
+    """Greedy basis of each source's candidates.
+
+    Args:
+        trees: shortest-path trees.
+        edges: (E, 2) vertex ids of the graph edges.
+        lengths: (E,) metres.
+        annotation: (E, W) uint64 classes; the first ``independence_words`` words decide independence, the
+            rest ride along (e.g. the class in a filled complex).
+        edge_id: callable mapping vertex-id arrays (u, v) to edge ids.
+        independence_words: see above.
+
+    Returns:
+        Candidates of all per-source greedy bases.
+    """
+    out: list[Candidate] = []
+    u, v = edges[:, 0], edges[:, 1]
+    for row, source in enumerate(trees.sources):
+        dist, pred = trees.dist[row], trees.pred[row]
+        reachable = pred >= 0
+        parent_edge = np.zeros(len(pred), dtype=np.int64)
+        kids = np.flatnonzero(reachable)
+        parent_edge[kids] = edge_id(pred[kids], kids)
+        path_cls = _tree_path_classes(pred, int(source), parent_edge, annotation)
+        usable = np.isfinite(dist[u]) & np.isfinite(dist[v]) & (pred[v] != u) & (pred[u] != v)
+        ids = np.flatnonzero(usable)
+        cls = path_cls[u[ids]] ^ path_cls[v[ids]] ^ annotation[ids]
+        nonzero = np.any(cls[:, :independence_words] != 0, axis=1)
+        ids, cls = ids[nonzero], cls[nonzero]
+        if len(ids) == 0:
+            continue
+        length = dist[u[ids]] + dist[v[ids]] + lengths[ids]
+        order = np.argsort(length, kind="stable")
+        ids, cls, length = ids[order], cls[order], length[order]
+        key = (
+            np.ascontiguousarray(cls[:, :independence_words])
+            .view(np.dtype((np.void, 8 * independence_words)))
+            .ravel()
+        )
+        _, first = np.unique(key, return_index=True)
+        first.sort()
+        chosen = greedy_basis([cls[i, :independence_words] for i in first])
+        for k in chosen:
+            i = first[k]
+            out.append(Candidate(source=int(source), edge=int(ids[i]), length=float(length[i]), cls=cls[i]))
+    return out
+
+
+def class_to_int(cls: np.ndarray) -> int:
+    """Z2 class (uint64 words) as a Python int."""
+    return int.from_bytes(np.ascontiguousarray(cls, dtype=np.uint64).tobytes(), "little")
+
+
+def greedy_basis(classes: list[np.ndarray], start: list[np.ndarray] | None = None) -> list[int]:
+    """Indices of the classes, in the given order, that are independent of the earlier ones over Z2.
+
+    Args:
+        classes: uint64 word vectors, already sorted by preference.
+        start: classes the basis already contains (not returned).
+
+    Returns:
+        Indices into ``classes``.
+    """
+    pivots: dict[int, int] = {}
+
+    def insert(value: int) -> bool:
+        while value:
+            top = value.bit_length() - 1
+            if top not in pivots:
+                pivots[top] = value
+                return True
+            value ^= pivots[top]
+        return False
+
+    for cls in start or []:
+        insert(class_to_int(cls))
+    return [i for i, cls in enumerate(classes) if insert(class_to_int(cls))]
+
+
+def loop_vertices(trees: SourceTrees, source: int, u: int, v: int) -> np.ndarray:
+    """Vertex ids of the loop path(LCA, u) + uv + path(v, LCA) (the shared tail to the source cut)."""
+    row = int(np.flatnonzero(trees.sources == source)[0])
+    pred = trees.pred[row]
+
+    def up(x: int) -> list[int]:
+        path = [x]
+        while path[-1] != source:
+            path.append(int(pred[path[-1]]))
+        return path
+
+    path_u, path_v = up(u), up(v)
+    on_u = {x: i for i, x in enumerate(path_u)}
+    j = next(i for i, x in enumerate(path_v) if x in on_u)
+    lca_u = on_u[path_v[j]]
+    # LCA -> ... -> u, then the edge uv, then v -> ... up to (not including) the LCA.
+    return np.asarray(path_u[: lca_u + 1][::-1] + path_v[:j], dtype=np.int64)
