@@ -9,6 +9,7 @@ refused with its location; duplicate keys are errors, never a silent last-wins. 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import re
 from typing import Any
 
 import yaml
@@ -60,6 +61,24 @@ class Y:
         return self.key_locs.get(key, self.loc)
 
 
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads YAML 1.2 floats such as ``1e9`` and ``1.0e-3`` (YAML 1.1 reads strings)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
 def _loc(file: str, mark: yaml.Mark | None) -> Location:
     if mark is None:
         return Location(file)
@@ -76,7 +95,7 @@ def load_text(text: str, file: str) -> Y:
     Raises:
         SpecErrors: On a syntax error, an unsafe or unknown tag, a non-string key or a duplicate key.
     """
-    loader = yaml.SafeLoader(text)
+    loader = _Loader(text)
     try:
         try:
             node = loader.get_single_node()
@@ -117,7 +136,7 @@ def load_file(path: str, display_name: str | None = None) -> Y:
     return load_text(text, name)
 
 
-def _convert(node: yaml.Node, loader: yaml.SafeLoader, file: str, errors: list[SpecError]) -> Y:
+def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError]) -> Y:
     loc = _loc(file, node.start_mark)
     if node.tag not in _SAFE_TAGS:
         errors.append(
