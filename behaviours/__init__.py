@@ -1,5 +1,6 @@
 """Built-in leaves. Registered with the framework through the ``bt.leaves`` entry point."""
 
 from behaviours.generic import GENERIC_LEAVES
+from behaviours.motion import MOTION_LEAVES
 
-LEAVES: list[type] = [*GENERIC_LEAVES]
+LEAVES: list[type] = [*GENERIC_LEAVES, *MOTION_LEAVES]

@@ -1,0 +1,97 @@
+"""Generic robot leaves: joint-space moves and the gripper, through the robot API of ``bt.sim``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, PortInformation
+
+
+def _robot_from(kwargs: dict[str, Any], name: str) -> Any:
+    robot = kwargs.get("robot")
+    if robot is None:
+        raise RuntimeError(f"{name}: this leaf needs a robot (give the agent a 'robot' in a physics world)")
+    return robot
+
+
+class MoveJoints(BehaviourWithPorts, register=False):
+    """Drive named joints to target positions; SUCCESS once every joint is within `tolerance`."""
+
+    INPUT_PORTS = {
+        "positions": PortInformation(dict, required=True, description="{joint name: target} in rad (or m)"),
+        "tolerance": PortInformation(float, required=False, default_value=0.01,
+                                     description="largest joint error that counts as arrived (rad or m)"),
+        "max_velocity": PortInformation(float, required=False, default_value=1.0,
+                                        description="joint speed cap (rad/s or m/s)"),
+    }
+    OUTPUT_PORTS = {"error": PortInformation(float, required=False, description="largest joint error left")}
+
+    def __init__(self, name: str = "MoveJoints", **kwargs: Any) -> None:
+        super().__init__(name=name, **kwargs)
+        self.robot: Any = None
+        self.targets: dict[str, float] = {}
+
+    def setup(self, **kwargs: Any) -> None:
+        self.robot = _robot_from(kwargs, self.name)
+
+    def initialise(self) -> None:
+        positions = self.get_input("positions")
+        known = set(self.robot.joint_names)
+        unknown = sorted(set(positions) - known)
+        if unknown:
+            raise ValueError(f"unknown joints {unknown}; this robot has {sorted(known)}")
+        self.targets = {str(k): float(v) for k, v in positions.items()}
+        self.robot.set_joint_position_targets(self.targets, max_velocity=self.get_input("max_velocity"))
+
+    def update(self) -> Status:
+        names = list(self.targets)
+        limits = self.robot.joint_limits(names)
+        goal = np.clip([self.targets[n] for n in names], limits[:, 0], limits[:, 1])
+        error = float(np.max(np.abs(self.robot.joint_positions(names) - goal)))
+        self._set_output("error", error)
+        self.feedback_message = f"max joint error {error:.4f}"
+        return Status.SUCCESS if error <= self.get_input("tolerance") else Status.RUNNING
+
+
+class SetGripper(BehaviourWithPorts, register=False):
+    """Command the gripper opening; SUCCESS when it stops moving (reached, or closed on an object)."""
+
+    INPUT_PORTS = {
+        "width": PortInformation(float, required=True, description="finger opening (m)"),
+        "settle_s": PortInformation(float, required=False, default_value=0.3,
+                                    description="sim seconds the width must stay still to count as done"),
+    }
+    OUTPUT_PORTS = {"measured": PortInformation(float, required=False, description="final opening (m)")}
+
+    def __init__(self, name: str = "SetGripper", **kwargs: Any) -> None:
+        super().__init__(name=name, **kwargs)
+        self.robot: Any = None
+        self.clock: Any = None
+        self.last_width = 0.0
+        self.still_since = 0.0
+
+    def setup(self, **kwargs: Any) -> None:
+        self.robot = _robot_from(kwargs, self.name)
+        if not hasattr(self.robot, "set_gripper_width"):
+            raise RuntimeError(f"{self.name}: robot model '{self.robot.MODEL}' has no gripper")
+        self.clock = kwargs["clock"]
+
+    def initialise(self) -> None:
+        self.robot.set_gripper_width(self.get_input("width"))
+        self.last_width = float(self.robot.gripper_width())
+        self.still_since = self.clock.now
+
+    def update(self) -> Status:
+        width = float(self.robot.gripper_width())
+        if abs(width - self.last_width) > 2e-4:
+            self.still_since = self.clock.now
+        self.last_width = width
+        self._set_output("measured", width)
+        self.feedback_message = f"width {width * 1000:.1f} mm"
+        settled = self.clock.now - self.still_since >= self.get_input("settle_s")
+        return Status.SUCCESS if settled else Status.RUNNING
+
+
+MOTION_LEAVES: list[type] = [MoveJoints, SetGripper]
