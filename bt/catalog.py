@@ -56,6 +56,8 @@ class Param:
     type: Any
     default: Any = REQUIRED
     doc: str = ""
+    minimum: float | None = None  # smallest valid number (inclusive), checked at load time
+    also: tuple[Any, ...] = ()  # values valid besides those >= minimum (e.g. -1 for "for ever")
 
     @property
     def required(self) -> bool:
@@ -118,7 +120,7 @@ _add(
         "Repeat",
         "decorator",
         "Re-run the child until it has succeeded num_success times; fail on its first failure.",
-        {"num_success": Param(int, REQUIRED, "successes needed; -1 repeats for ever")},
+        {"num_success": Param(int, REQUIRED, "successes needed; -1 repeats for ever", minimum=1, also=(-1,))},
     )
 )
 _add(
@@ -127,8 +129,8 @@ _add(
         "decorator",
         "Re-run a failed child, up to `attempts` runs, waiting `delay` sim seconds between them.",
         {
-            "attempts": Param(int, REQUIRED, "total attempts (>= 1)"),
-            "delay": Param(float, 0.0, "sim seconds between a failure and the next attempt"),
+            "attempts": Param(int, REQUIRED, "total attempts (>= 1)", minimum=1),
+            "delay": Param(float, 0.0, "sim seconds between a failure and the next attempt", minimum=0.0),
         },
     )
 )
@@ -137,7 +139,7 @@ _add(
         "Timeout",
         "decorator",
         "Fail the child when it has run `duration` sim seconds without finishing.",
-        {"duration": Param(float, REQUIRED, "sim seconds")},
+        {"duration": Param(float, REQUIRED, "sim seconds", minimum=0.0)},
     )
 )
 _add(
@@ -145,7 +147,7 @@ _add(
         "Delay",
         "decorator",
         "Wait `duration` sim seconds, then run the child.",
-        {"duration": Param(float, REQUIRED, "sim seconds")},
+        {"duration": Param(float, REQUIRED, "sim seconds", minimum=0.0)},
     )
 )
 _add(
@@ -181,7 +183,7 @@ _add(
             "barrier": Param(str, REQUIRED, "barrier name shared by the parties"),
             "mode": Param(SyncMode, SyncMode.START, "start | finish"),
             "parties": Param(list[str] | str, "auto", "'auto' (every agent with a Sync on this barrier) or a list"),
-            "timeout": Param(float | None, None, "sim seconds a party waits before the barrier breaks"),
+            "timeout": Param(float | None, None, "sim seconds a party waits before the barrier breaks", minimum=0.0),
         },
     )
 )

@@ -23,7 +23,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
-from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, Param, Reference
+from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, ParallelPolicy, Param, Reference
 from bt.errors import Location, SpecError, SpecErrors, suggestion
 from bt.registry import LeafInfo, Registry
 from bt.sync import SyncMode
@@ -269,6 +269,8 @@ class Loader:
         for key in ("physics_hz", "tick_hz", "max_sim_time"):
             if getattr(spec, key) <= 0:
                 self._err(y.key_loc(key), f"world.{key} must be positive", "world")
+        if spec.seed < 0:
+            self._err(y.key_loc("seed"), "world.seed must be >= 0", "world")
         if spec.tick_hz > 0 and spec.physics_hz > 0:
             ratio = spec.physics_hz / spec.tick_hz
             if spec.scene != "none" and (abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1):
@@ -503,28 +505,28 @@ class Loader:
         scope = _Scope(agent, "/" + agent, {}, library, (library.main,))
         return self._node(tree.node, scope, agent, Counter())
 
-    def _parse_node(self, y: Y) -> tuple[str, Location, Y | None] | None:
+    def _parse_node(self, y: Y, parent_path: str) -> tuple[str, Location, Y | None] | None:
         if isinstance(y.value, str):
             return y.value, y.loc, None
         if not y.is_map or len(y.value) != 1:
             if y.is_map and len(y.value) > 1:
                 keys = ", ".join(y.value)
                 self._err(y.loc, f"a node is a mapping with exactly one tag; found {len(y.value)} keys ({keys})",
-                          hint="indent the node's parameters under its tag")
+                          parent_path, "indent the node's parameters under its tag")
             else:
-                self._err(y.loc, "expected a node (a tag mapping to its parameters)")
+                self._err(y.loc, "expected a node (a tag mapping to its parameters)", parent_path)
             return None
         tag = next(iter(y.value))
         body = y.value[tag]
         if body.value is None and not body.is_map:
             body = None
         elif not body.is_map:
-            self._err(body.loc, f"the parameters of '{tag}' must be a mapping")
+            self._err(body.loc, f"the parameters of '{tag}' must be a mapping", f"{parent_path}/{tag}")
             return None
         return tag, y.key_loc(tag), body
 
     def _node(self, y: Y, scope: _Scope, parent_path: str, siblings: Counter) -> NodeSpec | None:
-        parsed = self._parse_node(y)
+        parsed = self._parse_node(y, parent_path)
         if parsed is None:
             return None
         tag, loc, body = parsed
@@ -608,7 +610,15 @@ class Loader:
                 if selected not in labels:
                     self._err(key_locs.get("selected", loc), f"selected child '{selected}' is not a child",
                               path, suggestion(selected, labels))
-        if control.tag == "Sync":
+        if control.tag == "Parallel" and "policy" in spec.params:
+            on_selected = spec.params["policy"] is ParallelPolicy.SUCCESS_ON_SELECTED
+            if on_selected and not spec.params.get("selected"):
+                self._err(loc, "policy success_on_selected needs 'selected' (the labels of the children that count)",
+                          path)
+            elif not on_selected and spec.params.get("selected") is not None:
+                self._err(key_locs.get("selected", loc), "'selected' only applies to policy success_on_selected",
+                          path)
+        if control.tag == "Sync" and "mode" in spec.params:
             spec.params["mode"] = SyncMode(spec.params["mode"])
         return spec
 
@@ -639,9 +649,15 @@ class Loader:
                 else:
                     continue
             try:
-                params[key] = convert(raw, param.type)
+                value = convert(raw, param.type)
             except ConversionError as exc:
                 self._err(value_y.loc, f"'{key}': {exc}", path, exc.hint)
+                continue
+            if param.minimum is not None and value is not None and value not in param.also and value < param.minimum:
+                also = "".join(f" or {v}" for v in param.also)
+                self._err(value_y.loc, f"'{key}' must be >= {param.minimum:g}{also}, got {value:g}", path)
+                continue
+            params[key] = value
         for key, param in control.params.items():
             if key not in params and key not in attrs:
                 if param.required:
