@@ -8,13 +8,16 @@ refused with its location; duplicate keys are errors, never a silent last-wins. 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 import re
+from dataclasses import dataclass, field
 from typing import Any
 
 import yaml
 
 from bt.errors import Location, SpecError, SpecErrors
+
+MAX_VALUES = 200_000
+"""The most values one file may expand to (aliases included): refuses "billion laughs" alias bombs."""
 
 _SAFE_TAGS = {
     "tag:yaml.org,2002:str",
@@ -111,7 +114,11 @@ def load_text(text: str, file: str) -> Y:
         if node is None:
             raise SpecErrors([SpecError(Location(file, 1, 1), "the file is empty")])
         errors: list[SpecError] = []
-        result = _convert(node, loader, file, errors)
+        try:
+            result = _convert(node, loader, file, errors, [0])
+        except _TooLarge as exc:
+            raise SpecErrors([SpecError(exc.loc, f"the file expands to more than {MAX_VALUES} values (through "
+                                        "aliases?); tree files are never that large")]) from None
         if errors:
             raise SpecErrors(errors)
         return result
@@ -136,8 +143,17 @@ def load_file(path: str, display_name: str | None = None) -> Y:
     return load_text(text, name)
 
 
-def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError]) -> Y:
+class _TooLarge(Exception):
+    def __init__(self, loc: Location) -> None:
+        super().__init__(str(loc))
+        self.loc = loc
+
+
+def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError], count: list[int]) -> Y:
     loc = _loc(file, node.start_mark)
+    count[0] += 1
+    if count[0] > MAX_VALUES:
+        raise _TooLarge(loc)
     if node.tag not in _SAFE_TAGS:
         errors.append(
             SpecError(
@@ -169,10 +185,10 @@ def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError
                 )
                 continue
             key_locs[key] = key_loc
-            out[key] = _convert(value_node, loader, file, errors)
+            out[key] = _convert(value_node, loader, file, errors, count)
         return Y(out, loc, key_locs)
     if isinstance(node, yaml.SequenceNode):
-        return Y([_convert(item, loader, file, errors) for item in node.value], loc)
+        return Y([_convert(item, loader, file, errors, count) for item in node.value], loc)
     try:
         value = loader.construct_object(node)
     except yaml.YAMLError as exc:
