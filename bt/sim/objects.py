@@ -78,7 +78,9 @@ def _create_compound(
     position: np.ndarray,
     orientation: np.ndarray,
 ) -> int:
-    """Create a single-link body from primitive parts (mass 0: static)."""
+    """Create a single-link body from primitive parts (mass 0: static); pybullet keeps at most 16 parts."""
+    if len(parts) > 16:
+        raise ValueError(f"a pybullet compound holds at most 16 shapes, got {len(parts)}")
     client = world.client
     kwargs = {
         "shapeTypes": [p.GEOM_BOX if part.kind == "box" else p.GEOM_CAPSULE for part in parts],
@@ -96,9 +98,8 @@ def _create_compound(
         collisionFrameOrientations=frames["visualFrameOrientations"],
         physicsClientId=client,
     )
-    visual = p.createVisualShapeArray(
-        **kwargs, **frames, rgbaColors=[list(rgba)] * len(parts), physicsClientId=client
-    )
+    # rgbaColors in createVisualShapeArray crashes pybullet 3.2.x beyond ~16 shapes: colour afterwards.
+    visual = p.createVisualShapeArray(**kwargs, **frames, physicsClientId=client)
     com, axes, _ = _mass_properties(parts, max(mass, 1e-9))
     body = p.createMultiBody(
         baseMass=mass,
@@ -110,6 +111,7 @@ def _create_compound(
         baseInertialFrameOrientation=axes.tolist(),
         physicsClientId=client,
     )
+    p.changeVisualShape(body, -1, rgbaColor=list(rgba), physicsClientId=client)
     if mass > 0:
         _, _, principal = _mass_properties(parts, mass)
         p.changeDynamics(body, -1, localInertiaDiagonal=principal.tolist(), physicsClientId=client)
@@ -237,25 +239,30 @@ class BasketGeometry:
     handle_radius: float = 0.006
     handle_half_span: float = 0.121
     handle_rise: float = 0.12
-    handle_segments: int = 16
+    handle_segments: int = 10
     handle_exponent: float = 4.0
     floor_clearance: float = 0.04
 
     def handle_centerline(self) -> np.ndarray:
-        """(k, 3) vertices (m, basket frame) of the handle's centre line, from -x leg to +x leg.
+        """(k, 3) vertices (m, basket frame) of the handle's centre line, from the -x leg to the +x leg.
 
-        The arch is a superellipse ``|x/a|^n + |z'/h|^n = 1`` above the rim; its legs go 1 cm down into
-        the end walls so the handle is fused to them.
+        The arch is a superellipse ``|x/a|^n + |z'/h|^n = 1`` above the rim, sampled uniformly in its
+        angle parameter; the end vertices sit 1 cm down in the end walls so the handle is fused to them.
+        (pybullet keeps at most 16 shapes per compound: 5 boxes + ``handle_segments`` capsules.)
         """
         theta = np.linspace(np.pi, 0.0, self.handle_segments + 1)
         exponent = 2.0 / self.handle_exponent
         x = self.handle_half_span * np.sign(np.cos(theta)) * np.abs(np.cos(theta)) ** exponent
         z = self.height + self.handle_rise * np.abs(np.sin(theta)) ** exponent
-        arch = np.column_stack([x, np.zeros_like(x), z])
-        leg_bottom = self.height - 0.01
-        return np.vstack(
-            [[-self.handle_half_span, 0.0, leg_bottom], arch, [self.handle_half_span, 0.0, leg_bottom]]
-        )
+        z[0] = z[-1] = self.height - 0.01
+        return np.column_stack([x, np.zeros_like(x), z])
+
+    def handle_clearance(self, x: float) -> float:
+        """Free height (m) between the rim and the underside of the handle's capsules at basket-frame ``x``."""
+        line = self.handle_centerline()
+        if abs(x) >= self.handle_half_span:
+            return 0.0
+        return float(np.interp(x, line[:, 0], line[:, 2]) - self.handle_radius - self.height)
 
     def closing_path(self) -> np.ndarray:
         """(k, 3) path (m, basket frame) inside the material from the +x leg back to the -x leg.
@@ -267,14 +274,6 @@ class BasketGeometry:
         return np.array(
             [[a, 0.0, self.height - 0.02], [a, 0.0, floor], [-a, 0.0, floor], [-a, 0.0, self.height - 0.02]]
         )
-
-    def handle_clearance(self, x: float) -> float:
-        """Free height (m) between the rim and the underside of the handle at basket-frame ``x``."""
-        if abs(x) >= self.handle_half_span:
-            return 0.0
-        ratio = abs(x) / self.handle_half_span
-        rise = self.handle_rise * (1.0 - ratio**self.handle_exponent) ** (1.0 / self.handle_exponent)
-        return float(rise - self.handle_radius)
 
     def parts(self) -> list[_Part]:
         """Primitives in the basket frame: two full-height side walls as runners, a floor and end walls
@@ -338,6 +337,10 @@ def add_basket(
 ) -> Basket:
     """Create the basket standing on the ground, registered as ``basket``."""
     geometry = geometry or BasketGeometry()
+    if not (2 <= geometry.handle_segments <= 11):
+        raise ValueError(
+            f"handle_segments must be in [2, 11] (pybullet compounds hold 16 shapes), got {geometry.handle_segments}"
+        )
     body = _create_compound(
         world,
         geometry.parts(),

@@ -189,7 +189,7 @@ class Robot:
         self.joint_names: list[str] = [j.name for j in joints]
         self._joint_by_name = {j.name: j for j in joints}
         dynamics = p.getDynamicsInfo(self.body_id, -1, physicsClientId=self._client)
-        self._transform_com_to_base_link = np.linalg.inv(pose_to_matrix(dynamics[3], dynamics[4]))
+        self._transform_base_link_to_com = np.linalg.inv(pose_to_matrix(dynamics[3], dynamics[4]))
         self.mass = sum(
             p.getDynamicsInfo(self.body_id, i, physicsClientId=self._client)[0]
             for i in range(-1, p.getNumJoints(self.body_id, physicsClientId=self._client))
@@ -418,7 +418,7 @@ class Robot:
     def transform_base_to_world(self) -> np.ndarray:
         """4x4 pose of the base link's URDF frame in the world (not the centre of mass)."""
         position, orientation = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._client)
-        return pose_to_matrix(position, orientation) @ self._transform_com_to_base_link
+        return pose_to_matrix(position, orientation) @ self._transform_base_link_to_com
 
     def base_pose(self) -> np.ndarray:
         """Planar base pose ``[x, y, yaw]`` (m, m, rad) of the base link frame."""
@@ -437,8 +437,7 @@ class Robot:
 
     def _attach_base_constraint(self) -> None:
         """Create the JOINT_FIXED constraint that carries the base (see design §7: never teleport)."""
-        transform_base_link_to_com = np.linalg.inv(self._transform_com_to_base_link)
-        position_in_com, orientation_in_com = matrix_to_pose(transform_base_link_to_com)
+        position_in_com, orientation_in_com = matrix_to_pose(self._transform_base_link_to_com)
         self._constraint_id = p.createConstraint(
             self.body_id,
             -1,
@@ -486,6 +485,25 @@ class Robot:
         self._base_motion = None
         self._base_velocity = None
         self._base_target = np.array([float(x), float(y), float(yaw)])
+        self._apply_base_target()
+
+    def reset_base_pose(self, x: float, y: float, yaw: float) -> None:
+        """Teleport the base and its constraint target to ``[x, y, yaw]`` (setup and tests only).
+
+        Never use this to move a robot during a run: the solver sees zero velocity and carried
+        objects slip (design §7). Use ``follow_base_path`` or ``set_base_velocity``.
+        """
+        self._require_mobile()
+        self.stop_base()
+        self._base_target = np.array([float(x), float(y), float(yaw)])
+        transform_base_to_world = pose_to_matrix(self._base_target_position(), yaw_quaternion(yaw))
+        position, orientation = matrix_to_pose(
+            transform_base_to_world @ np.linalg.inv(self._transform_base_link_to_com)
+        )
+        p.resetBasePositionAndOrientation(
+            self.body_id, position.tolist(), orientation.tolist(), physicsClientId=self._client
+        )
+        p.resetBaseVelocity(self.body_id, [0, 0, 0], [0, 0, 0], physicsClientId=self._client)
         self._apply_base_target()
 
     def follow_base_path(self, path: np.ndarray | list, speed: float, *, yaw_rate: float = 1.0) -> float:

@@ -1,0 +1,296 @@
+"""NAO-like humanoid: two 5-DOF arms, a head with RGB-D cameras, posed legs, base on a constraint.
+
+The base (torso) rides on a JOINT_FIXED constraint (design §7); the legs are posed kinematically from
+the torso height (crouch <-> stand) and swing while the base walks. Legs do not collide with the
+ground plane (they would fight the constraint) but do with objects and other robots.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import ClassVar
+
+import numpy as np
+import pybullet as p
+
+from bt.sim.camera import Camera
+from bt.sim.options import OptionSpec
+from bt.sim.robots import nao_urdf as dims
+from bt.sim.robots.base import Robot
+
+ARM_JOINT_SUFFIXES = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll", "WristYaw")
+LEG_JOINT_SUFFIXES = ("HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
+#: Torso (base link) heights above the ground (m): crouch kneels (shins flat behind), stand has the
+#: knees slightly bent; straight legs would give 0.333.
+POSTURE_HEIGHTS = {"crouch": 0.215, "stand": 0.33}
+MIN_HEIGHT, MAX_HEIGHT = (
+    0.212,
+    dims.HIP_OFFSET_Z + dims.THIGH_LENGTH + dims.TIBIA_LENGTH + dims.FOOT_HEIGHT - 1e-4,
+)
+ARMS_DOWN = {
+    "ShoulderPitch": 1.45,
+    "ShoulderRoll": 0.12,
+    "ElbowYaw": -1.2,
+    "ElbowRoll": -0.45,
+    "WristYaw": 0.0,
+}
+
+
+def leg_angles(torso_height: float) -> tuple[float, float, float]:
+    """Leg pose for an upright torso at ``torso_height`` (m): thighs vertical, knees bending backward.
+
+    Standing, the soles are flat under the hips. Lower, the knees drop until the shins lie horizontal
+    behind (a kneel, at 0.23 m and below): nothing sticks out in front of the robot, so it can face a
+    basket closely. Past 1 rad of knee bend the ankle turns the foot from flat to lying behind the shin.
+    Legs do not collide with the ground, so this is a pose, not a support.
+
+    Returns:
+        ``(hip_pitch, knee_pitch, ankle_pitch)`` (rad).
+
+    Raises:
+        ValueError: A height outside [MIN_HEIGHT, MAX_HEIGHT].
+    """
+    if not (MIN_HEIGHT <= torso_height <= MAX_HEIGHT):
+        raise ValueError(f"torso height must be in [{MIN_HEIGHT}, {MAX_HEIGHT:.4f}] m, got {torso_height}")
+    knee_height = torso_height - dims.HIP_OFFSET_Z - dims.THIGH_LENGTH
+    ankle_height = min(dims.FOOT_HEIGHT, knee_height)
+    knee = float(np.arccos(np.clip((knee_height - ankle_height) / dims.TIBIA_LENGTH, 0.0, 1.0)))
+    flat_until = 1.0
+    if knee <= flat_until:
+        ankle = -knee
+    else:
+        ankle = -flat_until + (knee - flat_until) / (np.pi / 2 - flat_until) * (0.9227 + flat_until)
+    return 0.0, knee, float(ankle)
+
+
+class Nao(Robot):
+    """The NAO-like humanoid (``bt/sim/assets/nao_like.urdf``).
+
+    Cameras: ``top`` and ``bottom`` (RGB-D, on the CameraTop/CameraBottom frames of the head).
+    """
+
+    MODEL: ClassVar[str] = "nao"
+    FIXED_BASE: ClassVar[bool] = False
+    OPTIONS: ClassVar[dict[str, OptionSpec]] = {
+        "posture": OptionSpec(str, "stand", "initial posture", ("stand", "crouch")),
+        "leg_swing": OptionSpec(bool, True, "swing the legs while the base walks (animation only)"),
+        "arm_effort": OptionSpec(float, 2.5, "arm joint torque limit (N m); the carry needs >= 1"),
+        "stride": OptionSpec(float, 0.08, "walking stride of the leg animation (m)"),
+        "camera_size": OptionSpec(list, [320, 240], "head camera image size [width, height] (px)"),
+        "head_pitch": OptionSpec(float, 0.35, "initial head pitch (rad, positive looks down)"),
+    }
+    SKELETON: ClassVar[dict] = (
+        {
+            side_name: [
+                ("torso", (0.0, 0.0, dims.SHOULDER_OFFSET_Z)),
+                (f"{s}Shoulder", (0.0, 0.0, 0.0)),
+                (f"{s}Elbow", (0.0, 0.0, 0.0)),
+                (f"{s}Hand", (0.0, 0.0, 0.0)),
+                (f"{s}HandTip", (0.0, 0.0, 0.0)),
+            ]
+            for side_name, s in (("left_arm", "L"), ("right_arm", "R"))
+        }
+        | {
+            side_name: [
+                ("torso", (0.0, 0.0, -dims.HIP_OFFSET_Z)),
+                (f"{s}Pelvis", (0.0, 0.0, 0.0)),
+                (f"{s}Tibia", (0.0, 0.0, 0.0)),
+                (f"{s}Ankle", (0.0, 0.0, 0.0)),
+                (f"{s}Foot", (0.105, 0.0, -dims.FOOT_HEIGHT)),
+            ]
+            for side_name, s in (("left_leg", "L"), ("right_leg", "R"))
+        }
+        | {
+            "spine": [
+                ("torso", (0.0, 0.0, -dims.HIP_OFFSET_Z)),
+                ("torso", (0.0, 0.0, 0.0)),
+                ("Neck", (0.0, 0.0, 0.0)),
+                ("Head", (0.0, 0.0, 0.055)),
+            ]
+        }
+    )
+
+    def __init__(self, world, name, base, options) -> None:
+        posture = (options or {}).get("posture", "stand")
+        if posture not in POSTURE_HEIGHTS:
+            raise ValueError(
+                f"robot {name!r}: posture must be one of {sorted(POSTURE_HEIGHTS)}, got {posture!r}"
+            )
+        self._height = POSTURE_HEIGHTS[posture]
+        self._posture = posture
+        self._posture_motion: tuple[float, float, float, float] | None = None  # start h, end h, t, duration
+        self._walk_phase = 0.0
+        self._swing_weight = 0.0
+        super().__init__(world, name, base, options)
+        if self.options["arm_effort"] <= 0 or self.options["stride"] <= 0:
+            raise ValueError(f"robot {name!r}: arm_effort and stride must be > 0")
+        client = self._client
+        self.arm_joint_names = {
+            "left": [f"L{j}" for j in ARM_JOINT_SUFFIXES],
+            "right": [f"R{j}" for j in ARM_JOINT_SUFFIXES],
+        }
+        self.leg_joint_names = {
+            "left": [f"L{j}" for j in LEG_JOINT_SUFFIXES],
+            "right": [f"R{j}" for j in LEG_JOINT_SUFFIXES],
+        }
+        self.head_joint_names = ["HeadYaw", "HeadPitch"]
+        self._leg_links = [
+            self.link_index(link)
+            for s in ("L", "R")
+            for link in (f"{s}Pelvis", f"{s}Thigh", f"{s}Tibia", f"{s}Ankle", f"{s}Foot", f"{s}Sole")
+        ]
+        if "plane" in world.bodies:
+            for link in self._leg_links:
+                p.setCollisionFilterPair(
+                    self.body_id, world.body("plane"), link, -1, 0, physicsClientId=client
+                )
+        rest = {}
+        for side, sign in (("left", 1.0), ("right", -1.0)):
+            for joint, suffix in zip(self.arm_joint_names[side], ARM_JOINT_SUFFIXES, strict=True):
+                value = ARMS_DOWN[suffix]
+                rest[joint] = value * sign if suffix in ("ShoulderRoll", "ElbowYaw", "ElbowRoll") else value
+        rest.update({"HeadYaw": 0.0, "HeadPitch": self.options["head_pitch"]})
+        rest.update(self._leg_targets(0.0))
+        self.reset_joint_positions(rest)
+        self.set_arm_targets("left", [rest[j] for j in self.arm_joint_names["left"]])
+        self.set_arm_targets("right", [rest[j] for j in self.arm_joint_names["right"]])
+        self._attach_base_constraint()
+        width, height = (int(v) for v in self.options["camera_size"])
+        for camera_name, link in (("top", "CameraTop"), ("bottom", "CameraBottom")):
+            self._cameras[camera_name] = Camera(
+                world,
+                width=width,
+                height=height,
+                vertical_fov_deg=47.64,
+                near=0.03,
+                far=4.0,
+                mount=(self.body_id, self.link_index(link), np.eye(4)),
+            )
+
+    def urdf_path(self) -> str:
+        return os.path.join(os.path.dirname(os.path.dirname(__file__)), "assets", "nao_like.urdf")
+
+    def _base_height(self) -> float:
+        return self._height
+
+    # ---------------------------------------------------------------- arms and head
+    def arm_joints(self, side: str) -> list[str]:
+        """The five joint names of the ``"left"`` or ``"right"`` arm, shoulder to wrist."""
+        if side not in self.arm_joint_names:
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        return list(self.arm_joint_names[side])
+
+    def set_arm_targets(
+        self, side: str, positions: list[float] | np.ndarray, max_velocity: float | None = None
+    ) -> None:
+        """Position targets (rad) for one arm, shoulder to wrist, with the ``arm_effort`` torque limit."""
+        names = self.arm_joints(side)
+        values = np.asarray(positions, dtype=float).ravel()
+        if values.shape != (5,):
+            raise ValueError(f"an arm takes 5 joint positions, got {values.shape}")
+        self.set_joint_position_targets(
+            dict(zip(names, values, strict=True)),
+            max_efforts=dict.fromkeys(names, self.options["arm_effort"]),
+            max_velocity=max_velocity,
+        )
+
+    def set_head_targets(self, yaw: float, pitch: float) -> None:
+        """Head yaw and pitch targets (rad; positive pitch looks down)."""
+        self.set_joint_position_targets({"HeadYaw": yaw, "HeadPitch": pitch})
+
+    def transform_hand_to_world(self, side: str) -> np.ndarray:
+        """4x4 pose of the hand tip frame (``LHandTip``/``RHandTip``) in the world."""
+        self.arm_joints(side)
+        return self.transform_link_to_world("LHandTip" if side == "left" else "RHandTip")
+
+    # ---------------------------------------------------------------- posture
+    @property
+    def torso_height(self) -> float:
+        """Current commanded torso (base link) height above the ground (m)."""
+        return self._height
+
+    @property
+    def posture(self) -> str:
+        """``"stand"``, ``"crouch"``, ``"moving"`` or ``"custom"``."""
+        if self._posture_motion is not None:
+            return "moving"
+        return self._posture
+
+    @property
+    def posture_busy(self) -> bool:
+        """True while a posture change runs."""
+        return self._posture_motion is not None
+
+    def set_posture(self, posture: str | float, duration: float = 1.0) -> float:
+        """Change the torso height smoothly (cosine profile) over ``duration`` s of sim time.
+
+        Args:
+            posture: ``"crouch"`` (0.215 m), ``"stand"`` (0.33 m) or a torso height (m).
+            duration: Seconds of sim time, >= 0.
+
+        Returns:
+            The duration (s).
+        """
+        if isinstance(posture, str):
+            if posture not in POSTURE_HEIGHTS:
+                raise ValueError(
+                    f"posture must be one of {sorted(POSTURE_HEIGHTS)} or a height, got {posture!r}"
+                )
+            height, name = POSTURE_HEIGHTS[posture], posture
+        else:
+            height, name = float(posture), "custom"
+            leg_angles(height)
+        if duration < 0:
+            raise ValueError(f"duration must be >= 0, got {duration}")
+        self._posture = name
+        if duration == 0:
+            self._height = height
+            self._posture_motion = None
+            self._apply_base_target()
+        else:
+            self._posture_motion = (self._height, height, 0.0, float(duration))
+        return float(duration)
+
+    def _leg_targets(self, swing: float) -> dict[str, float]:
+        hip, knee, ankle = leg_angles(self._height)
+        targets = {}
+        for side, phase in (("left", 0.0), ("right", np.pi)):
+            s = side[0].upper()
+            offset = swing * np.sin(self._walk_phase + phase)
+            lift = swing * max(0.0, np.cos(self._walk_phase + phase))
+            hip_side = np.clip(hip + offset - 0.5 * lift, -1.5358, 0.4840)
+            knee_side = np.clip(knee + lift, -0.0923, 2.1125)
+            ankle_side = -(hip_side + knee_side) if knee <= 1.0 else ankle
+            targets.update(
+                {
+                    f"{s}HipRoll": 0.0,
+                    f"{s}HipPitch": float(hip_side),
+                    f"{s}KneePitch": float(knee_side),
+                    f"{s}AnklePitch": float(np.clip(ankle_side, -1.1895, 0.9227)),
+                    f"{s}AnkleRoll": 0.0,
+                }
+            )
+        return targets
+
+    def pre_step(self, dt: float) -> None:
+        previous = self._base_target.copy()
+        legs_change = self._posture_motion is not None or self._swing_weight > 0
+        if self._posture_motion is not None:
+            start, end, elapsed, duration = self._posture_motion
+            elapsed = min(elapsed + dt, duration)
+            blend = 0.5 - 0.5 * np.cos(np.pi * elapsed / duration)
+            self._height = start + (end - start) * blend
+            self._posture_motion = None if elapsed >= duration else (start, end, elapsed, duration)
+            self._apply_base_target()
+        super().pre_step(dt)
+        travelled = float(np.hypot(*(self._base_target[:2] - previous[:2]))) + 0.05 * abs(
+            self._base_target[2] - previous[2]
+        )
+        moving = travelled > 1e-7 and self.options["leg_swing"]
+        self._walk_phase = (self._walk_phase + np.pi * travelled / self.options["stride"]) % (2 * np.pi)
+        rate = dt / 0.2
+        self._swing_weight = (
+            min(1.0, self._swing_weight + rate) if moving else max(0.0, self._swing_weight - rate)
+        )
+        if legs_change or self._swing_weight > 0:
+            self.set_joint_position_targets(self._leg_targets(0.35 * self._swing_weight))
