@@ -20,11 +20,13 @@ from __future__ import annotations
 import os
 import re
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, ParallelPolicy, Param, Reference
 from bt.errors import Location, SpecError, SpecErrors, suggestion
+from bt.overrides import apply_overrides
 from bt.registry import LeafInfo, Registry
 from bt.sync import SyncMode
 from bt.types import ConversionError, convert, type_name
@@ -195,13 +197,19 @@ class Loader:
         assert root is not None
         return [AgentSpec(agent, root, None, {}, path, Location(self._display(path), 1, 1))]
 
-    def load_scenario(self, path: str) -> Scenario:
+    def load_scenario(self, path: str, overrides: Sequence[str] = ()) -> Scenario:
         """Load and validate a scenario file.
+
+        Args:
+            path: The scenario file.
+            overrides: ``path=value`` assignments applied before validation (see :mod:`bt.overrides`).
 
         Raises:
             SpecErrors: Every problem found, located.
         """
         y = load_file(path, self._display(path))
+        if overrides:
+            apply_overrides(y, overrides)
         return self._scenario(path, y)
 
     # -- scenario -----------------------------------------------------------------------------------------
