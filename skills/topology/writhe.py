@@ -414,8 +414,9 @@ def _pairwise_segment_distances(vertices_a: NDArray, vertices_b: NDArray) -> NDA
     pb = np.moveaxis(vertices_b - origin, -1, 0)  # (3, nb+1)
     start_a = pa[..., :-1, None]
     direction_a = (pa[..., 1:] - pa[..., :-1])[..., :, None]
-    start_b = pb[:, None, :-1]
-    direction_b = (pb[:, 1:] - pb[:, :-1])[:, None, :]
+    shape_b = (3,) + (1,) * (pa.ndim - 1) + (-1,)  # (3, 1..., 1, nb)
+    start_b = pb[:, :-1].reshape(shape_b)
+    direction_b = (pb[:, 1:] - pb[:, :-1]).reshape(shape_b)
     return _segment_distance_core(start_a, direction_a, start_b, direction_b)
 
 

@@ -1,0 +1,114 @@
+"""Loop geometry (plane, centre, traversable area, edge split) and escaping distance (Alg. 1, 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.distance import cdist
+
+from skills.topology.escape import escape_volume, escaping_radius
+from skills.topology.loop_geometry import fit_plane, loop_geometry, split_loop_edges
+
+
+def tilted_circle(count=24, radius=0.5, tilt=0.4, center=(0.2, -0.1, 0.8), angles=None):
+    if angles is None:
+        angles = np.linspace(0.0, 2.0 * np.pi, count, endpoint=False)
+    u = np.array([1.0, 0.0, 0.0])
+    v = np.array([0.0, np.cos(tilt), np.sin(tilt)])
+    return np.asarray(center) + radius * (
+        np.cos(angles)[:, None] * u + np.sin(angles)[:, None] * v
+    ), np.cross(u, v)
+
+
+def test_plane_fit_of_a_planar_loop():
+    vertices, normal = tilted_circle()
+    centroid, fitted, rms = fit_plane(vertices)
+    assert rms == pytest.approx(0.0, abs=1e-12)
+    assert abs(fitted @ normal) == pytest.approx(1.0)
+    np.testing.assert_allclose(centroid, [0.2, -0.1, 0.8], atol=1e-12)
+    with pytest.raises(ValueError, match="collinear"):
+        fit_plane([[0, 0, 0], [1, 1, 1], [2, 2, 2]])
+
+
+def test_loop_normal_follows_the_loop_order_and_area_is_exact():
+    vertices, normal = tilted_circle(count=12)
+    geometry = loop_geometry(vertices)
+    np.testing.assert_allclose(geometry.normal, normal, atol=1e-12)
+    np.testing.assert_allclose(loop_geometry(vertices[::-1]).normal, -normal, atol=1e-12)
+    assert geometry.area == pytest.approx(12 / 2 * 0.5**2 * np.sin(2 * np.pi / 12))
+    assert geometry.triangles.shape == (12, 3, 3)
+    np.testing.assert_allclose(geometry.triangles[:, 0], np.broadcast_to(geometry.centre, (12, 3)))
+
+
+def test_centre_ignores_uneven_sampling():
+    dense_half = np.concatenate(
+        [np.linspace(0.0, np.pi, 40, endpoint=False), np.linspace(np.pi, 2 * np.pi, 6, endpoint=False)]
+    )
+    vertices, _ = tilted_circle(angles=dense_half)
+    geometry = loop_geometry(vertices)
+    assert np.linalg.norm(geometry.centre - [0.2, -0.1, 0.8]) < 0.03
+    assert np.linalg.norm(vertices.mean(axis=0) - [0.2, -0.1, 0.8]) > 0.1  # the vertex mean would drift
+
+
+def test_vertical_split_gives_each_agent_its_half_of_a_handle():
+    t = np.linspace(0.0, 2.0 * np.pi, 32, endpoint=False)
+    handle = np.column_stack([0.12 * np.cos(t), np.zeros_like(t), 0.25 + 0.08 * np.sin(t)])  # plane y = 0
+    geometry = loop_geometry(handle)
+    agents = np.array([[0.4, 0.0, 0.0], [-0.4, 0.0, 0.0]])  # agent 0 on +x, agent 1 on -x
+    owner = split_loop_edges(geometry, agents, mode="vertical")
+    midpoints = geometry.edge_midpoints
+    assert np.all(owner[midpoints[:, 0] > 1e-9] == 0) and np.all(owner[midpoints[:, 0] < -1e-9] == 1)
+    shares = [geometry.triangle_areas[owner == k].sum() for k in (0, 1)]
+    assert shares[0] == pytest.approx(shares[1], rel=0.1)
+    top_bottom = split_loop_edges(geometry, np.array([[0, 0, 1.0], [0, 0, -1.0]]), mode="horizontal")
+    assert np.all(top_bottom[midpoints[:, 2] > 0.25 + 1e-9] == 0) and np.all(
+        top_bottom[midpoints[:, 2] < 0.25 - 1e-9] == 1
+    )
+    three = split_loop_edges(geometry, np.array([[-1, 0, 0], [0, 0, 0], [1.0, 0, 0]]))
+    assert set(three.tolist()) == {0, 1, 2}
+    with pytest.raises(ValueError, match="mode"):
+        split_loop_edges(geometry, agents, mode="diagonal")  # type: ignore[arg-type]
+
+
+SQUARE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+COMPLEX = np.concatenate([SQUARE, [[0.5, 0.5, 1.0], [2.0, 0.5, 0.0]]])
+
+
+def test_escaping_radius_on_a_small_complex_by_hand():
+    # Farthest pair: loop corner (0, 0, 0) or (0, 1, 0) to the vertex (2, 0.5, 0): sqrt(2^2 + 0.5^2).
+    assert escaping_radius(COMPLEX, loop_indices=[0, 1, 2, 3]) == pytest.approx(np.sqrt(4.25))
+    assert escaping_radius(COMPLEX, loop_vertices=SQUARE) == pytest.approx(np.sqrt(4.25))
+    # Only the apex off the loop: corner to apex sqrt(0.5^2 + 0.5^2 + 1).
+    assert escaping_radius(COMPLEX[:5], loop_indices=[0, 1, 2, 3]) == pytest.approx(np.sqrt(1.5))
+
+
+def test_escaping_radius_hull_shortcut_equals_brute_force():
+    rng = np.random.default_rng(8)
+    points = rng.normal(size=(500, 3))
+    loop_idx = np.arange(20)
+    others = np.setdiff1d(np.arange(500), loop_idx)
+    expected = cdist(points[loop_idx], points[others]).max()
+    assert escaping_radius(points, loop_indices=loop_idx) == pytest.approx(expected)
+
+
+def test_escaping_radius_rejects_bad_input():
+    with pytest.raises(ValueError, match="exactly one"):
+        escaping_radius(COMPLEX)
+    with pytest.raises(ValueError, match="out of range"):
+        escaping_radius(COMPLEX, loop_indices=[0, 9])
+    with pytest.raises(ValueError, match="nearest complex vertex"):
+        escaping_radius(COMPLEX, loop_vertices=SQUARE + 0.01)
+    with pytest.raises(ValueError, match="Q is empty"):
+        escaping_radius(SQUARE, loop_indices=[0, 1, 2, 3])
+
+
+def test_escape_volume_is_a_union_of_spheres_with_its_bounding_box():
+    volume = escape_volume([[0, 0, 0], [1, 0, 0]], 0.5)
+    inside = volume.contains([[0.5, 0, 0], [1.2, 0.1, 0], [0.5, 0.4, 0], [0, 0, 0.6]])
+    assert inside.tolist() == [True, True, False, False]
+    lower, upper = volume.bounding_box()
+    np.testing.assert_allclose(lower, [-0.5, -0.5, -0.5])
+    np.testing.assert_allclose(upper, [1.5, 0.5, 0.5])
+    assert volume.signed_distance([3.0, 0, 0])[0] == pytest.approx(1.5)
+    with pytest.raises(ValueError, match="r_ext"):
+        escape_volume([[0, 0, 0]], -1.0)
