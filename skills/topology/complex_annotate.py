@@ -26,6 +26,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import minimum_spanning_tree
 
+from skills.topology.complex_delaunay import sort_with_order
+
 
 @dataclass(frozen=True)
 class Annotation:
@@ -150,7 +152,7 @@ def annotate(
 
     live = np.flatnonzero(alive)
     degree = np.bincount(tri_edges[live].ravel(), minlength=n_edges)
-    order = np.argsort(tri_edges[live].ravel(), kind="stable")
+    _, order = sort_with_order(tri_edges[live].ravel(), n_edges)
     incidence = np.repeat(live, 3)[order]
     ptr = np.zeros(n_edges + 1, dtype=np.int64)
     ptr[1:] = np.cumsum(degree)

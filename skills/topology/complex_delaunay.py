@@ -86,6 +86,22 @@ class DelaunayComplex:
         return np.where(found, pos_clipped, -1)
 
 
+def sort_with_order(keys: np.ndarray, key_bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(np.sort(keys), order)`` with ``keys[order]`` sorted, for non-negative int64 keys < key_bound.
+
+    Packs each key with its position into one int64 and uses ``np.sort`` (several times faster than
+    ``np.argsort`` here); falls back to ``argsort`` when the packed value would not fit in 63 bits.
+    """
+    keys = np.asarray(keys, dtype=np.int64)
+    position_bits = max(1, int(len(keys)).bit_length())
+    key_bits = max(1, int(key_bound).bit_length())
+    if key_bits + position_bits > 62:
+        order = np.argsort(keys)
+        return keys[order], order
+    packed = np.sort((keys << position_bits) | np.arange(len(keys), dtype=np.int64))
+    return packed >> position_bits, packed & ((1 << position_bits) - 1)
+
+
 def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayComplex:
     """Delaunay-triangulate a cloud and tabulate its simplices.
 
@@ -118,48 +134,55 @@ def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayCompl
         ) from error
     qhull_seconds = time.perf_counter() - started
     n = points.shape[0]
-    tets = tri.simplices.astype(np.int64)
-    neighbours = tri.neighbors.astype(np.int64)
+    # Sorted vertex order per tetrahedron (neighbours permuted alike: neighbour k is opposite vertex k), so
+    # every face and edge below comes out with ascending vertex ids.
+    order = np.argsort(tri.simplices, axis=1)
+    tets = np.take_along_axis(tri.simplices, order, axis=1).astype(np.int64)
+    neighbours = np.take_along_axis(tri.neighbors, order, axis=1).astype(np.int64)
     n_tets = tets.shape[0]
     vertex_used = np.zeros(n, dtype=bool)
     vertex_used[tets.ravel()] = True
 
-    tet_edge_a = tets[:, [a for a, _ in _TET_EDGES]]
-    tet_edge_b = tets[:, [b for _, b in _TET_EDGES]]
-    tet_edge_len = np.linalg.norm(points[tet_edge_a] - points[tet_edge_b], axis=2)
+    slot_a = [a for a, _ in _TET_EDGES]
+    slot_b = [b for _, b in _TET_EDGES]
+    delta = points[tets[:, slot_a]] - points[tets[:, slot_b]]
+    tet_edge_len = np.sqrt(np.einsum("mkj,mkj->mk", delta, delta))
     tet_weights = tet_edge_len.max(axis=1)
+
+    # Unique edges up to the cap (sort + run starts; faster than np.unique here) and the edge id of every
+    # tetrahedron edge slot, -1 for longer ones.
+    slot_keys = tets[:, slot_a] * n + tets[:, slot_b]
+    short = tet_edge_len <= edge_cap
+    short_flat = np.flatnonzero(short.ravel())
+    sorted_keys, key_order = sort_with_order(slot_keys.ravel()[short_flat], n * n)
+    run_start = np.ones(len(sorted_keys), dtype=bool)
+    run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
+    edge_keys = sorted_keys[run_start]
+    slot_edge = np.full(slot_keys.size, -1, dtype=np.int64)
+    slot_edge[short_flat[key_order]] = np.cumsum(run_start) - 1
+    slot_edge = slot_edge.reshape(slot_keys.shape)
+    edges = np.stack([edge_keys // n, edge_keys % n], axis=1)
+    edge_lengths = tet_edge_len.ravel()[short_flat[key_order]][run_start]
 
     # Each interior triangle is seen from both tetrahedra: keep it once, from the lower tet id.
     tet_ids = np.arange(n_tets)
-    tri_blocks, side_blocks = [], []
+    tri_blocks, side_blocks, edge_blocks, len_blocks = [], [], [], []
     for opposite, face in enumerate(_FACES_OPPOSITE):
         other = neighbours[:, opposite]
         keep = (other == -1) | (tet_ids < other)
+        slots = [_TET_EDGES.index((face[0], face[1])), _TET_EDGES.index((face[0], face[2]))]
+        slots.append(_TET_EDGES.index((face[1], face[2])))
         tri_blocks.append(tets[keep][:, face])
         side_blocks.append(
             np.stack([tet_ids[keep], np.where(other[keep] == -1, n_tets, other[keep])], axis=1)
         )
-    tri_vertices = np.sort(np.concatenate(tri_blocks), axis=1)
+        edge_blocks.append(slot_edge[keep][:, slots])
+        len_blocks.append(tet_edge_len[keep][:, slots].max(axis=1))
+    tri_vertices = np.concatenate(tri_blocks)
     tri_tets = np.concatenate(side_blocks)
-    p0, p1, p2 = (points[tri_vertices[:, k]] for k in range(3))
-    tri_edge_len = np.stack(
-        [np.linalg.norm(p0 - p1, axis=1), np.linalg.norm(p0 - p2, axis=1), np.linalg.norm(p1 - p2, axis=1)],
-        axis=1,
-    )
-    tri_weights = tri_edge_len.max(axis=1)
-
-    short = tet_edge_len <= edge_cap
-    lo = np.minimum(tet_edge_a[short], tet_edge_b[short])
-    hi = np.maximum(tet_edge_a[short], tet_edge_b[short])
-    edge_keys = np.unique(lo * n + hi)
-    edges = np.stack([edge_keys // n, edge_keys % n], axis=1)
-    edge_lengths = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
-
-    tri_edges = np.full((tri_vertices.shape[0], 3), -1, dtype=np.int64)
-    capped = tri_weights <= edge_cap
-    tv = tri_vertices[capped]
-    pair_keys = np.stack([tv[:, 0] * n + tv[:, 1], tv[:, 0] * n + tv[:, 2], tv[:, 1] * n + tv[:, 2]], axis=1)
-    tri_edges[capped] = np.searchsorted(edge_keys, pair_keys)
+    tri_edges = np.concatenate(edge_blocks)
+    tri_weights = np.concatenate(len_blocks)
+    tri_edges[np.any(tri_edges < 0, axis=1)] = -1
 
     return DelaunayComplex(
         points=points,

@@ -174,16 +174,37 @@ def choose_edge_length(cx: DelaunayComplex, spacing: float, d_high: float) -> tu
 def _annotate_subcomplex(
     cx: DelaunayComplex, edge_ids: np.ndarray, tri_mask: np.ndarray, extra_edges: np.ndarray | None = None
 ) -> tuple[Annotation, np.ndarray]:
-    """Annotate the 2-complex with cx edges ``edge_ids`` (+ ``extra_edges`` vertex pairs) and triangles."""
+    """Annotate a 2-complex of ``cx``.
+
+    Args:
+        cx: the tabulated complex.
+        edge_ids: cx edge ids of the complex's edges (they get local ids 0..len-1 in this order).
+        tri_mask: (T,) its triangles.
+        extra_edges: (k, 2) further vertex pairs (ascending ids) not tabulated in cx, appended after.
+
+    Returns:
+        (annotation over the local edge ids, complement region label of every tet and of infinity).
+    """
     n = cx.n_points
+    local = np.full(len(cx.edges), -1, dtype=np.int64)
+    local[edge_ids] = np.arange(len(edge_ids))
     edges = cx.edges[edge_ids]
-    if extra_edges is not None and len(extra_edges):
+    tri_edges = np.where(cx.tri_edges[tri_mask] >= 0, local[cx.tri_edges[tri_mask]], -1)
+    missing = np.flatnonzero(np.any(tri_edges < 0, axis=1))
+    if len(missing):
+        if extra_edges is None:
+            extra_edges = np.zeros((0, 2), dtype=np.int64)
         edges = np.vstack([edges, extra_edges])
-    keys = edges[:, 0].astype(np.int64) * n + edges[:, 1]
-    order = np.argsort(keys)
-    tv = cx.tri_vertices[tri_mask]
-    tri_keys = np.stack([tv[:, 0] * n + tv[:, 1], tv[:, 0] * n + tv[:, 2], tv[:, 1] * n + tv[:, 2]], axis=1)
-    tri_edges = order[np.searchsorted(keys[order], tri_keys)]
+        keys = edges[:, 0].astype(np.int64) * n + edges[:, 1]
+        order = np.argsort(keys)
+        tv = cx.tri_vertices[tri_mask][missing]
+        tri_keys = np.stack(
+            [tv[:, 0] * n + tv[:, 1], tv[:, 0] * n + tv[:, 2], tv[:, 1] * n + tv[:, 2]], axis=1
+        )
+        pos = np.minimum(np.searchsorted(keys[order], tri_keys), len(keys) - 1)
+        if not np.array_equal(keys[order][pos], tri_keys):
+            raise RuntimeError("a triangle edge is missing from the complex's edge list")
+        tri_edges[missing] = order[pos]
     n_regions, labels = complement_regions(cx, tri_mask)
     lengths = np.linalg.norm(cx.points[edges[:, 0]] - cx.points[edges[:, 1]], axis=1)
     result = annotate(n, edges, lengths, tri_edges, labels[cx.tri_tets[tri_mask]], n_regions)
@@ -254,7 +275,7 @@ def extract_loops_detailed(
     edge_length: float | None = None,
     hand_width: float = 0.02,
     n_vertices: int | None = None,
-    n_sources: int = 8,
+    n_sources: int = 4,
     refine_rounds: int = 2,
     all_sources: bool = False,
 ) -> LoopExtraction:
@@ -312,11 +333,11 @@ def extract_loops_detailed(
             | (labels[cx.tri_tets[:, 0]] != infinity_label)
             | (labels[cx.tri_tets[:, 1]] != infinity_label)
         )
-        tv = cx.tri_vertices[filled & ~tri_in]
+        added = filled & ~tri_in
+        tv = cx.tri_vertices[added]
         pairs = np.concatenate([tv[:, [0, 1]], tv[:, [0, 2]], tv[:, [1, 2]]])
         pair_keys = np.unique(pairs[:, 0].astype(np.int64) * cx.n_points + pairs[:, 1])
-        k_keys = cx.edge_keys[edge_in]
-        extra_keys = np.setdiff1d(pair_keys, k_keys, assume_unique=True)
+        extra_keys = np.setdiff1d(pair_keys, cx.edge_keys[edge_in], assume_unique=True)
         extra = np.stack([extra_keys // cx.n_points, extra_keys % cx.n_points], axis=1)
         ann_f, _ = _annotate_subcomplex(cx, edge_in, filled, extra)
         filled_annotation = ann_f.edge_annotation[: len(edge_in)]
@@ -438,7 +459,7 @@ def extract_loops(
     edge_length: float | None = None,
     hand_width: float = 0.02,
     n_vertices: int | None = None,
-    n_sources: int = 8,
+    n_sources: int = 4,
     refine_rounds: int = 2,
     all_sources: bool = False,
 ) -> list[Loop]:
