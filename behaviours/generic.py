@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import logging
 import operator
 from typing import Any
 
@@ -33,6 +34,9 @@ _OPERATORS = {
 }
 
 
+_log = logging.getLogger("bt.leaves")
+
+
 class LogLevel(str, enum.Enum):
     """Severity of a Log message."""
 
@@ -40,6 +44,10 @@ class LogLevel(str, enum.Enum):
     INFO = "info"
     WARNING = "warning"
     ERROR = "error"
+
+
+_LEVELS = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.WARNING: logging.WARNING,
+           LogLevel.ERROR: logging.ERROR}
 
 
 def _clock_from(kwargs: dict[str, Any], name: str) -> SimClock:
@@ -119,7 +127,7 @@ class CheckBlackboard(BehaviourWithPorts, register=False):
 
 
 class Log(BehaviourWithPorts, register=False):
-    """Log `message` (it also becomes the node's feedback in the trace), then SUCCESS."""
+    """Log `message` to the ``bt.leaves`` logger and the trace (as the node's feedback), then SUCCESS."""
 
     INPUT_PORTS = {
         "message": PortInformation(str, required=True, description="the text"),
@@ -130,7 +138,7 @@ class Log(BehaviourWithPorts, register=False):
 
     def update(self) -> Status:
         message = self.get_input("message")
-        getattr(self.logger, LogLevel(self.get_input("level")).value)(message)
+        _log.log(_LEVELS[LogLevel(self.get_input("level"))], "%s: %s", self.name, message)
         self.feedback_message = message
         return Status.SUCCESS
 

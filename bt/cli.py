@@ -225,7 +225,7 @@ def _summary_table(result: RunResult) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     loader = Loader(_registry(args))
-    loaded = loader.load(args.file)
+    loaded = loader.load_scenario(args.file, overrides=args.set) if args.set else loader.load(args.file)
     if not isinstance(loaded, Scenario):
         print(f"{args.file}: error: 'bt run' takes a scenario file (with 'world' and 'agents'); "
               "this is a tree file", file=sys.stderr)
@@ -262,6 +262,65 @@ def cmd_run(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
+# -- batch and report -----------------------------------------------------------------------------------------
+def cmd_batch(args: argparse.Namespace) -> int:
+    from bt import batch
+
+    seeds = batch.parse_seeds(args.seeds)
+    grid = batch.parse_grid(args.grid)
+    registry = _registry(args)
+    for params in grid:  # validate every parameter set before starting any worker
+        assignments = [*args.set, *(f"{k}={json.dumps(v)}" for k, v in sorted(params.items()))]
+        Loader(registry).load_scenario(args.file, overrides=assignments)
+    episodes = batch.plan(args.file, seeds, grid, args.set, args.out, args.plugin, args.max_sim_time)
+    done = {batch.episode_key(r["params"], r["seed"]) for r in batch.read_results(args.out)}
+    if done and not args.resume:
+        print(f"{args.out}: error: already holds {len(done)} episode results; use --resume to continue, "
+              "or another --out", file=sys.stderr)
+        return EXIT_INVALID
+    todo = [e for e in episodes if e.key not in done]
+    if done:
+        print(f"resuming: {len(episodes) - len(todo)} of {len(episodes)} episodes already done", file=sys.stderr)
+    progress = batch.Progress(len(todo), enabled=not args.quiet)
+    stop_reason: list[str] = []
+
+    def stop(signum: int, _frame: Any) -> None:
+        stop_reason.append("sigterm" if signum == signal.SIGTERM else "sigint")
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    code = 0
+    try:
+        batch.execute(todo, args.out, workers=args.workers, ray_address=args.ray,
+                      on_result=lambda row: progress.update(row["success"]), should_stop=lambda: bool(stop_reason))
+    except batch.Interrupted:
+        code = 143 if stop_reason and stop_reason[0] == "sigterm" else 130
+        print(f"\ninterrupted: {progress.done} finished episodes are saved; run again with --resume",
+              file=sys.stderr)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    rows = [r for r in batch.read_results(args.out)
+            if batch.episode_key(r["params"], r["seed"]) in {e.key for e in episodes}]
+    summaries = batch.summarise(rows)
+    with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as handle:
+        json.dump(batch.summary_json(summaries), handle, indent=2)
+    print(batch.format_summary(summaries))
+    return code
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from bt.report import ReportError, write_report
+
+    try:
+        written = write_report(args.dir)
+    except ReportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
 # -- main -----------------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bt", description=__doc__.splitlines()[0])
@@ -286,8 +345,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trace", metavar="OUT.jsonl", help="write the JSON Lines trace")
     p.add_argument("--max-sim-time", type=float, default=None, help="override world.max_sim_time (s)")
     p.add_argument("--quiet", action="store_true", help="no status line and no summary")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario value, e.g. world.options.depth_noise=0.002 (repeatable)")
     plugin_arg(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("batch", help="run many seeded episodes over a parameter grid")
+    p.add_argument("file")
+    p.add_argument("--seeds", default="0:10", help="A:B (half-open), a comma list, or a count (default 0:10)")
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override for every episode (repeatable)")
+    p.add_argument("--grid", action="append", default=[], metavar="PATH=V1,V2",
+                   help="one axis of the parameter grid (repeatable: cartesian product)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run on Ray: 'local' starts a local instance, 'auto' joins a running cluster, or an address")
+    p.add_argument("--out", required=True, help="batch directory (episodes.jsonl, traces/, summary.json)")
+    p.add_argument("--resume", action="store_true", help="skip episodes already in OUT/episodes.jsonl")
+    p.add_argument("--max-sim-time", type=float, default=None, help="override world.max_sim_time (s)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("report", help="plots and a Markdown summary of a batch directory")
+    p.add_argument("dir")
+    p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("show", help="draw a tree")
     p.add_argument("file")

@@ -257,7 +257,7 @@ class Runner:
             if agent_changes:
                 changes[built.agent] = agent_changes
             seen = self._last_feedback[index]
-            for path, node in built.leaves:
+            for path, node in built.nodes:
                 message = node.feedback_message
                 if message != seen.get(path, ""):
                     feedback[path] = message

@@ -1,0 +1,88 @@
+"""bt batch and bt report: local pool, resume after an interruption, Ray backend, identical results."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from bt import batch
+from bt.cli import main
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+HANDSHAKE = os.path.join(ROOT, "trees", "examples", "handshake.yaml")
+PANDA = os.path.join(ROOT, "trees", "examples", "panda_reach.yaml")
+
+
+def _comparable(out: str) -> list[dict]:
+    rows = batch.read_results(out)
+    for row in rows:
+        row.pop("wall_time")
+        row.pop("trace")
+    return sorted(rows, key=lambda r: json.dumps(r, sort_keys=True))
+
+
+def test_local_batch_over_a_grid_counts_successes_and_reasons(tmp_path, capsys):
+    out = str(tmp_path / "b")
+    code = main(["batch", HANDSHAKE, "--seeds", "0:4", "--grid", "agents.bob.blackboard.work_s=0.5,20.0",
+                 "--workers", "2", "--out", out, "--quiet"])
+    assert code == 0
+    rows = batch.read_results(out)
+    assert len(rows) == 8 and {r["seed"] for r in rows} == {0, 1, 2, 3}
+    by_work = {w: [r for r in rows if r["params"]["agents.bob.blackboard.work_s"] == w] for w in (0.5, 20.0)}
+    assert all(r["success"] for r in by_work[0.5])
+    assert all(r["sim_time"] == pytest.approx(3.15) for r in by_work[0.5])
+    # bob's 20 s of work exceeds alice's 10 s barrier timeout: every such episode fails the same way
+    assert {r["failure"] for r in by_work[20.0]} == {"failed: party/Sync[done] (barrier broken: timeout)"}
+    for row in rows:
+        assert os.path.exists(row["trace"])
+    summary = json.load(open(os.path.join(out, "summary.json")))
+    assert [(s["episodes"], s["successes"]) for s in summary] == [(4, 4), (4, 0)]
+    low, high = summary[0]["low"], summary[0]["high"]
+    assert low == pytest.approx(0.5101, abs=1e-3) and high == 1.0  # Wilson interval for 4 of 4
+    text = capsys.readouterr().out
+    assert "100%" in text and "0%" in text
+    assert main(["report", out]) == 0
+    for name in ("success_rate.png", "time_to_success.png", "failure_reasons.png", "report.md"):
+        assert os.path.getsize(os.path.join(out, "report", name)) > 500
+
+
+def test_physics_batch_is_deterministic_per_seed(tmp_path):
+    out_a, out_b = str(tmp_path / "a"), str(tmp_path / "b")
+    for out, workers in ((out_a, "1"), (out_b, "2")):
+        assert main(["batch", PANDA, "--seeds", "0:2", "--workers", workers, "--out", out, "--quiet"]) == 0
+    rows = _comparable(out_a)
+    assert len(rows) == 2 and all(r["success"] for r in rows)
+    assert rows == _comparable(out_b)
+
+
+def test_resume_after_an_interrupted_batch(tmp_path):
+    out = str(tmp_path / "b")
+    episodes = batch.plan(HANDSHAKE, range(6), [{}], [], out)
+    seen = []
+    with pytest.raises(batch.Interrupted):
+        batch.execute(episodes, out, workers=1, on_result=seen.append, should_stop=lambda: len(seen) >= 2)
+    kept = batch.read_results(out)
+    assert 2 <= len(kept) < 6
+    assert main(["batch", HANDSHAKE, "--seeds", "0:6", "--out", out, "--quiet"]) == 2  # refuses without --resume
+    assert main(["batch", HANDSHAKE, "--seeds", "0:6", "--out", out, "--resume", "--quiet"]) == 0
+    rows = batch.read_results(out)
+    assert sorted(r["seed"] for r in rows) == list(range(6))  # nothing lost, nothing run twice
+
+
+def test_bad_override_is_exit_2_before_any_episode(tmp_path, capsys):
+    out = str(tmp_path / "b")
+    assert main(["batch", HANDSHAKE, "--seeds", "2", "--grid", "agents.bob.blackboard.wrk_s=1,2", "--out", out]) == 2
+    assert "did you mean 'work_s'" in capsys.readouterr().err
+    assert not os.path.exists(os.path.join(out, "episodes.jsonl"))
+
+
+def test_ray_backend_gives_identical_results(tmp_path):
+    pytest.importorskip("ray", reason="ray is not installed (pip install '.[ray]'): Ray backend not tested")
+    local, on_ray = str(tmp_path / "local"), str(tmp_path / "ray")
+    common = [HANDSHAKE, "--seeds", "0:4", "--grid", "agents.alice.blackboard.prepare_s=1.0,4.0", "--quiet"]
+    assert main(["batch", *common, "--workers", "2", "--out", local]) == 0
+    assert main(["batch", *common, "--workers", "2", "--ray", "local", "--out", on_ray]) == 0
+    assert len(_comparable(local)) == 8
+    assert _comparable(local) == _comparable(on_ray)
