@@ -349,43 +349,44 @@ def topology_coordinates(
     return TopologyCoordinates(writhe, center, density)
 
 
-def _segment_distance_core(
-    start_a: NDArray, direction_a: NDArray, start_b: NDArray, direction_b: NDArray
-) -> NDArray[np.float64]:
-    """Minimum distance between segments ``start + s * direction``, s in [0, 1], broadcasting over pairs.
+def _pairwise_segment_distances(vertices_a: NDArray, vertices_b: NDArray) -> NDArray[np.float64]:
+    """Minimum distance between every segment of ``(..., na + 1, 3)`` and of ``(nb + 1, 3)`` vertices.
 
-    Arrays are component-first: ``(3, ...)``. Follows the clamped closest-point construction
-    (Ericson, Real-Time Collision Detection §5.1.9) with every division guarded.
+    Clamped closest-point construction (Ericson, Real-Time Collision Detection §5.1.9). The scalar
+    products per segment pair come from matrix products; zero-length segments fall out of the
+    general formulas through guarded divisions (a point is a segment with a = 0 or e = 0).
     """
+    origin = vertices_b.mean(axis=0)
+    pa = vertices_a - origin
+    pb = vertices_b - origin
+    start_a, direction_a = pa[..., :-1, :], np.diff(pa, axis=-2)  # (..., na, 3)
+    start_b, direction_b = pb[:-1], np.diff(pb, axis=0)  # (nb, 3)
+    a = np.einsum("...k,...k->...", direction_a, direction_a)[..., :, None]
+    e = np.einsum("ik,ik->i", direction_b, direction_b)[None, :]
+    b = direction_a @ direction_b.T
+    # offset = start_a - start_b per pair; c = direction_a . offset, f = direction_b . offset
+    c = np.einsum("...k,...k->...", direction_a, start_a)[..., :, None] - direction_a @ start_b.T
+    f = start_a @ direction_b.T - np.einsum("ik,ik->i", direction_b, start_b)[None, :]
     tiny = 1e-300
-    offset = start_a - start_b
-    a = np.sum(direction_a * direction_a, axis=0)
-    e = np.sum(direction_b * direction_b, axis=0)
-    b = np.sum(direction_a * direction_b, axis=0)
-    c = np.sum(direction_a * offset, axis=0)
-    f = np.sum(direction_b * offset, axis=0)
-    a, e, b, c, f = np.broadcast_arrays(a, e, b, c, f)
-    scale = np.maximum(a, e)
-    point_a = a <= 1e-24 * np.maximum(scale, tiny)
-    point_b = e <= 1e-24 * np.maximum(scale, tiny)
+    safe_a = np.maximum(a, tiny)
+    safe_e = np.maximum(e, tiny)
     denominator = a * e - b * b
-    parallel = denominator <= 1e-14 * a * e
+    parallel = denominator <= 1e-14 * a * e  # also true when either segment is a point
+    projected = np.clip(-c / safe_a, 0.0, 1.0)  # closest point of a to the start of b
     s = np.where(
-        parallel | point_a, 0.0, np.clip((b * f - c * e) / np.where(parallel, 1.0, denominator), 0.0, 1.0)
+        parallel, projected, np.clip((b * f - c * e) / np.where(parallel, 1.0, denominator), 0.0, 1.0)
     )
-    safe_e = np.where(point_b, 1.0, e)
-    safe_a = np.where(point_a, 1.0, a)
     t = (b * s + f) / safe_e
-    below = t < 0.0
-    above = t > 1.0
-    s = np.where(below, np.clip(-c / safe_a, 0.0, 1.0), s)
-    s = np.where(above, np.clip((b - c) / safe_a, 0.0, 1.0), s)
-    t = np.clip(t, 0.0, 1.0)
-    # Degenerate segments: a point against a segment, or two points.
-    t = np.where(point_b, 0.0, np.where(point_a, np.clip(f / safe_e, 0.0, 1.0), t))
-    s = np.where(point_a, 0.0, np.where(point_b, np.clip(-c / safe_a, 0.0, 1.0), s))
-    difference = offset + direction_a * s - direction_b * t
-    return np.sqrt(np.sum(difference * difference, axis=0))
+    s = np.where(t < 0.0, projected, np.where(t > 1.0, np.clip((b - c) / safe_a, 0.0, 1.0), s))
+    np.clip(t, 0.0, 1.0, out=t)
+    squared = np.zeros(b.shape)
+    for k in range(3):
+        component = start_a[..., :, None, k] - start_b[None, :, k]
+        component += s * direction_a[..., :, None, k]
+        component -= t * direction_b[None, :, k]
+        component *= component
+        squared += component
+    return np.sqrt(squared)
 
 
 def segment_distances(
@@ -406,18 +407,6 @@ def segment_distances(
     vertices_a = _as_curve(curve_a, "curve_a", closed=closed_a)
     vertices_b = _as_curve(curve_b, "curve_b", closed=closed_b)
     return _pairwise_segment_distances(vertices_a, vertices_b)
-
-
-def _pairwise_segment_distances(vertices_a: NDArray, vertices_b: NDArray) -> NDArray[np.float64]:
-    origin = vertices_b.mean(axis=0)
-    pa = np.moveaxis(vertices_a - origin, -1, 0)  # (3, ..., na+1)
-    pb = np.moveaxis(vertices_b - origin, -1, 0)  # (3, nb+1)
-    start_a = pa[..., :-1, None]
-    direction_a = (pa[..., 1:] - pa[..., :-1])[..., :, None]
-    shape_b = (3,) + (1,) * (pa.ndim - 1) + (-1,)  # (3, 1..., 1, nb)
-    start_b = pb[:, :-1].reshape(shape_b)
-    direction_b = (pb[:, 1:] - pb[:, :-1]).reshape(shape_b)
-    return _segment_distance_core(start_a, direction_a, start_b, direction_b)
 
 
 def segment_distances_batch(

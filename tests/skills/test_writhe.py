@@ -234,6 +234,18 @@ def test_clearance_matches_brute_force_on_random_segments():
             sampled = brute_force_distance(a[i], a[i + 1], b[j], b[j + 1])
             assert distances[i, j] <= sampled + 1e-12
             assert distances[i, j] == pytest.approx(sampled, abs=1e-2)
+    for case in range(40):  # zero-length and parallel segments through the same formulas
+        p = rng.uniform(-1, 1, size=(2, 3))
+        q = rng.uniform(-1, 1, size=(2, 3))
+        if case % 3 == 0:
+            p[1] = p[0]
+        elif case % 3 == 1:
+            q[1] = q[0]
+        else:
+            q[1] = q[0] + (p[1] - p[0]) * rng.uniform(-2, 2)
+        sampled = brute_force_distance(p[0], p[1], q[0], q[1])
+        assert clearance(p, q) <= sampled + 1e-12
+        assert clearance(p, q) == pytest.approx(sampled, abs=1e-2)
     chains = rng.uniform(-1, 1, size=(8, 4, 3))
     np.testing.assert_allclose(clearance_batch(chains, b), [clearance(c, b) for c in chains], atol=1e-15)
 
