@@ -1,0 +1,139 @@
+"""Cameras: exact deprojection (tiny renderer convention), intrinsics/extrinsics, sphere fit, noise."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from bt.sim import World
+from bt.sim.camera import Camera
+from bt.sim.objects import add_box
+from bt.sim.transforms import pose_to_matrix
+
+
+def _box_surface_distance(
+    points_world: np.ndarray, transform_box_to_world: np.ndarray, half: np.ndarray
+) -> np.ndarray:
+    """Unsigned distance (m) of points to the surface of a box."""
+    inverse = np.linalg.inv(transform_box_to_world)
+    local = points_world @ inverse[:3, :3].T + inverse[:3, 3]
+    outside = np.linalg.norm(np.maximum(np.abs(local) - half, 0.0), axis=1)
+    inside = np.minimum(np.max(np.abs(local) - half, axis=1), 0.0)
+    return np.abs(outside + inside)
+
+
+def _fit_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Algebraic least-squares sphere: |x|^2 = 2 c.x + (r^2 - |c|^2)."""
+    design = np.column_stack([2.0 * points, np.ones(len(points))])
+    solution, *_ = np.linalg.lstsq(design, np.sum(points**2, axis=1), rcond=None)
+    centre = solution[:3]
+    return centre, float(np.sqrt(solution[3] + centre @ centre))
+
+
+def test_deprojected_points_lie_on_the_faces_of_a_known_box():
+    with World(scene="empty", seed=0) as world:
+        half = np.array([0.10, 0.15, 0.08])
+        centre, yaw = np.array([1.0, 0.1, 0.3]), 0.4
+        box = add_box(world, "box", tuple(centre), tuple(half), yaw=yaw)
+        camera = Camera(world, width=320, height=240, eye=(0.1, -0.5, 0.9), target=tuple(centre))
+        frame = camera.capture()
+        points = frame.point_cloud(box)
+        assert len(points) > 2000
+        transform = pose_to_matrix(centre, p.getQuaternionFromEuler([0, 0, yaw]))
+        error = _box_surface_distance(points, transform, half)
+        assert error.max() <= 1e-3, f"max face distance {error.max() * 1000:.2f} mm"
+        # The convention matters: sampling at pixel centres (the EGL convention) misses by more.
+        wrong = dataclasses.replace(frame, renderer="egl").point_cloud(box)
+        assert _box_surface_distance(wrong, transform, half).max() > 1e-3
+        # The ground plane's points lie at z = 0.
+        plane_points = frame.point_cloud(world.body("plane"))
+        assert np.abs(plane_points[:, 2]).max() <= 1e-3
+
+
+def test_intrinsics_and_extrinsics_reproject_deprojected_points_to_their_pixels():
+    with World(scene="empty", seed=0) as world:
+        add_box(world, "box", (0.8, 0.0, 0.2), (0.1, 0.1, 0.2))
+        camera = Camera(
+            world, width=160, height=120, vertical_fov_deg=50.0, eye=(0.0, 0.3, 0.7), target=(0.8, 0, 0.2)
+        )
+        frame = camera.capture()
+        rows, cols = np.nonzero(np.isfinite(frame.depth))
+        points = frame.deproject()
+        transform_world_to_camera = np.linalg.inv(frame.transform_camera_to_world)
+        in_camera = points @ transform_world_to_camera[:3, :3].T + transform_world_to_camera[:3, 3]
+        np.testing.assert_allclose(
+            in_camera[:, 2], frame.depth[rows, cols], rtol=1e-5
+        )  # z is the depth (float32 matrices)
+        pixels = in_camera @ frame.intrinsics.T
+        pixels = pixels[:, :2] / pixels[:, 2:3]
+        np.testing.assert_allclose(pixels, np.column_stack([cols, rows]), atol=1e-3)
+        np.testing.assert_allclose(camera.intrinsics, frame.intrinsics)
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.001])
+@pytest.mark.parametrize("distance", [0.5, 0.9, 1.3])
+def test_algebraic_sphere_fit_on_rendered_points_finds_the_centre(distance, noise):
+    with World(scene="empty", seed=0) as world:
+        radius = 0.06
+        eye = np.array([0.0, 0.0, 0.5])
+        direction = np.array([np.cos(0.3), np.sin(0.3), -0.25])
+        centre = eye + distance * direction / np.linalg.norm(direction)
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=radius, physicsClientId=world.client)
+        visual = p.createVisualShape(p.GEOM_SPHERE, radius=radius, physicsClientId=world.client)
+        sphere = p.createMultiBody(
+            0.0, shape, visual, basePosition=centre.tolist(), physicsClientId=world.client
+        )
+        camera = Camera(
+            world,
+            width=320,
+            height=240,
+            eye=tuple(eye),
+            target=tuple(centre + [0.05, -0.03, 0.02]),
+            depth_noise_std=noise,
+        )
+        points = camera.capture().point_cloud(sphere)
+        assert len(points) > 100
+        fitted, fitted_radius = _fit_sphere(points)
+        assert np.linalg.norm(fitted - centre) <= 2e-3
+        # pybullet draws spheres as a coarse mesh inside the true surface (about 3 mm smaller here).
+        assert radius - 4e-3 <= fitted_radius <= radius
+        # The centroid of the visible surface sits ~2r/3 in front of the centre: the fit is what removes it.
+        assert np.linalg.norm(points.mean(axis=0) - centre) > 0.02
+
+
+def test_depth_noise_comes_from_the_world_generator():
+    def noise_sample(seed: int) -> np.ndarray:
+        with World(scene="empty", seed=seed) as world:
+            add_box(world, "box", (1.0, 0.0, 0.2), (0.2, 0.4, 0.2))
+            camera = Camera(
+                world, width=80, height=60, eye=(0.0, 0.0, 0.4), target=(1.0, 0.0, 0.2), depth_noise_std=0.001
+            )
+            clean = camera.capture(noise=False).depth
+            noisy = camera.capture().depth
+            finite = np.isfinite(clean)
+            return noisy[finite] - clean[finite]
+
+    first = noise_sample(4)
+    assert np.std(first) == pytest.approx(0.001, rel=0.1) and abs(np.mean(first)) < 2e-4
+    np.testing.assert_array_equal(first, noise_sample(4))
+    assert not np.array_equal(first, noise_sample(5))
+
+
+def test_robot_and_scene_cameras_see_their_targets():
+    with World(scene="basket_carry", seed=1) as world:
+        nao = world.add_robot("a", {"model": "nao"})
+        world.add_robot("b", {"model": "nao"})
+        world.ready()
+        frame = nao.camera("top").capture()
+        assert frame.rgb.shape == (240, 320, 3) and frame.rgb.dtype == np.uint8
+        assert np.count_nonzero(frame.body_ids == world.body("basket")) > 1000
+    with World(scene="pick_and_place", seed=1) as world:
+        world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
+        world.ready()
+        for name in ("scene", "side"):
+            frame = world.camera(name).capture()
+            assert np.count_nonzero(frame.body_ids == world.body("banana")) > 50, name
+            assert np.count_nonzero(frame.body_ids == world.body("tray")) > 500, name

@@ -1,0 +1,188 @@
+"""Objects and scenes: banana settles, the basket handle is a real loop, spheres, perturbations, criteria."""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from bt.sim import World
+from bt.sim.objects import BANANA_MASS, BasketGeometry
+from bt.sim.scenes import REFERENCE_HOOK_LEFT_ARM
+
+try:
+    from skills.topology.writhe import gli as _library_gli
+except ImportError:  # the topology skill is written in parallel; the test carries its own integral
+    _library_gli = None
+
+
+def _gauss_linking_number(loop_a: np.ndarray, loop_b: np.ndarray, subdivisions: int = 8) -> float:
+    """Midpoint-rule Gauss integral of two closed polylines (m), refined by subdividing each segment."""
+
+    def refine(loop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ends = np.roll(loop, -1, axis=0)
+        t = (np.arange(subdivisions) + 0.5) / subdivisions
+        mids = (loop[:, None, :] + t[None, :, None] * (ends - loop)[:, None, :]).reshape(-1, 3)
+        steps = np.repeat((ends - loop) / subdivisions, subdivisions, axis=0)
+        return mids, steps
+
+    ma, da = refine(loop_a)
+    mb, db = refine(loop_b)
+    r = ma[:, None, :] - mb[None, :, :]
+    integrand = (
+        np.einsum("ijk,ijk->ij", r, np.cross(da[:, None, :], db[None, :, :])) / np.linalg.norm(r, axis=2) ** 3
+    )
+    return float(integrand.sum() / (4.0 * np.pi))
+
+
+def _linking_number(loop_a: np.ndarray, loop_b: np.ndarray) -> float:
+    if _library_gli is not None:
+        return float(_library_gli(loop_a, loop_b, closed_a=True, closed_b=True))
+    return _gauss_linking_number(loop_a, loop_b)
+
+
+def test_banana_comes_to_rest_within_two_seconds():
+    with World(scene="pick_and_place", seed=5, options={"spheres": False}) as world:
+        world.ready()
+        assert p.getDynamicsInfo(world.body("banana"), -1, physicsClientId=world.client)[0] == BANANA_MASS
+        world.step(int(2.0 * world.physics_hz))
+        rest = world.ground_truth_pose("banana")[0]
+        linear, angular = world.ground_truth_velocity("banana")
+        assert np.linalg.norm(linear) < 5e-3 and np.linalg.norm(angular) < 0.05
+        world.step(240)
+        assert np.linalg.norm(world.ground_truth_pose("banana")[0] - rest) < 1e-3
+        assert world.in_contact("banana", "table")
+        assert world.criteria()["banana_resting"] and not world.criteria()["banana_in_tray"]
+
+
+def test_basket_handle_is_a_real_loop():
+    with World(scene="basket_carry", seed=4) as world:
+        basket = world.scene.basket
+        world.step(60)
+        transform = basket.transform_basket_to_world()
+        # A ring of 24 segments around the top of the arch, through the gap between handle and rim.
+        angles = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+        ring_local = np.column_stack([np.zeros(24), 0.05 * np.cos(angles), 0.29 + 0.05 * np.sin(angles)])
+        ring = ring_local @ transform[:3, :3].T + transform[:3, 3]
+        # The ring passes through free space: no ray along its segments touches the basket.
+        hits = p.rayTestBatch(ring.tolist(), np.roll(ring, -1, axis=0).tolist(), physicsClientId=world.client)
+        assert all(hit[0] != basket.body_id for hit in hits)
+        # ...while a ray across the ring, bottom to top, does hit the handle bar: the rays can see it.
+        across = p.rayTest(ring[18].tolist(), ring[6].tolist(), physicsClientId=world.client)[0]
+        assert across[0] == basket.body_id
+        loop = basket.material_loop()
+        linking = _linking_number(ring, loop)
+        assert abs(linking) == pytest.approx(1.0, abs=0.05)
+        assert abs(_gauss_linking_number(ring, loop)) == pytest.approx(1.0, abs=0.05)
+        # The same ring moved beside the basket links nothing.
+        assert abs(_linking_number(ring + transform[:3, 1] * 0.3, loop)) < 0.05
+        # The material loop really is material: every vertex lies inside a basket shape.
+        probe = p.createCollisionShape(p.GEOM_SPHERE, radius=1e-3, physicsClientId=world.client)
+        for vertex in loop:
+            body = p.createMultiBody(0.0, probe, basePosition=vertex.tolist(), physicsClientId=world.client)
+            closest = p.getClosestPoints(body, basket.body_id, 0.0, physicsClientId=world.client)
+            assert closest and min(c[8] for c in closest) < 0.0
+            p.removeBody(body, physicsClientId=world.client)
+
+
+def test_basket_geometry_matches_the_carry_prototype():
+    geometry = BasketGeometry()
+    line = geometry.handle_centerline()
+    assert (geometry.length, geometry.width, geometry.height, geometry.mass) == (0.26, 0.14, 0.20, 0.3)
+    assert line[-1, 0] - line[0, 0] == pytest.approx(0.242)
+    assert geometry.handle_clearance(0.085) == pytest.approx(0.105, abs=0.003)
+    with World(scene="basket_carry", seed=0) as world:
+        body = world.body("basket")
+        assert p.getDynamicsInfo(body, -1, physicsClientId=world.client)[0] == pytest.approx(0.3)
+        assert (
+            len(p.getCollisionShapeData(body, -1, physicsClientId=world.client))
+            == 5 + geometry.handle_segments
+        )
+
+
+def test_basket_pose_is_perturbed_per_seed_within_bounds_and_robots_start_at_observing_poses():
+    poses = []
+    for seed in range(6):
+        with World(scene="basket_carry", seed=seed) as world:
+            transform = world.scene.basket.transform_basket_to_world()
+            yaw = np.degrees(np.arctan2(transform[1, 0], transform[0, 0]))
+            poses.append((transform[0, 3], transform[1, 3], yaw))
+            first = world.add_robot("a", {"model": "nao"})
+            second = world.add_robot("b", {"model": "nao"})
+            assert first.base_pose() == pytest.approx([-0.70, -0.064, 0.0], abs=1e-6)
+            assert second.base_pose() == pytest.approx([0.70, 0.064, np.pi], abs=1e-6)
+    poses = np.array(poses)
+    assert np.all(np.abs(poses[:, :2]) <= 0.03) and np.all(np.abs(poses[:, 2]) <= 15.0)
+    assert np.ptp(poses[:, 2]) > 5.0  # really perturbed
+
+
+def test_spheres_move_on_seeded_paths_and_usually_cross_the_route():
+    crossings = 0
+    for seed in range(10):
+        with World(scene="pick_and_place", seed=seed) as world:
+            red, blue = world.scene.spheres
+            assert 0.05 <= blue.radius < red.radius <= 0.08
+            assert np.all((red.speeds >= 0.3) & (red.speeds <= 0.8))
+            directions = np.diff(np.vstack([red.waypoints, red.waypoints[:1]]), axis=0)
+            assert len({tuple(np.round(d / np.linalg.norm(d), 3)) for d in directions}) > 3  # turns
+            crossings += bool(world.scene.route_crossings())
+            if seed == 0:
+                world.step(48)  # 0.2 s: the sphere is where its path says
+                np.testing.assert_allclose(
+                    world.ground_truth_pose("sphere_red")[0], red.position_at(0.2), atol=1e-9
+                )
+    assert crossings >= 7
+
+
+def test_wall_hides_the_blue_sphere_from_the_scene_camera_at_its_hide_point():
+    with World(scene="pick_and_place", seed=0) as world:
+        blue = world.scene.spheres[1]
+        p.resetBasePositionAndOrientation(
+            blue.body_id, world.scene.hide_point.tolist(), [0, 0, 0, 1], physicsClientId=world.client
+        )
+        hidden = np.count_nonzero(world.camera("scene").capture().body_ids == blue.body_id)
+        seen_from_side = np.count_nonzero(world.camera("side").capture().body_ids == blue.body_id)
+        assert hidden == 0 and seen_from_side > 30
+
+
+def test_reference_carry_meets_the_scene_criteria():
+    """The prototype's carry (design §7) on our robots and basket: hook crouched, stand, walk 1.1 m, set down."""
+    with World(scene="basket_carry", seed=3) as world:
+        robots = [world.add_robot("left", {"model": "nao"}), world.add_robot("right", {"model": "nao"})]
+        world.ready()
+        hook = list(REFERENCE_HOOK_LEFT_ARM.values())
+        for robot, pose in zip(robots, world.scene.reference_grasp_poses(), strict=True):
+            robot.set_posture("crouch", 0.0)
+            robot.reset_base_pose(*pose)
+            robot.reset_joint_positions(dict(zip(robot.arm_joints("left"), hook, strict=True)))
+        world.step(120)
+        assert not world.criteria()["basket_lifted"]
+        for robot in robots:
+            robot.set_posture("stand", 1.5)
+        world.step(480)
+        assert world.criteria()["basket_max_lift_m"] >= 0.10
+        heading = world.scene.reference_grasp_poses()[0][2]
+        for robot in robots:
+            robot.set_base_velocity(0.25 * np.cos(heading), 0.25 * np.sin(heading), 0.0)
+        world.step(int(4.6 * 240))
+        for robot in robots:
+            robot.stop_base()
+            robot.set_posture("crouch", 1.5)
+        world.step(480)
+        criteria = world.criteria()
+        assert criteria["basket_carried_m"] >= 1.0 and not criteria["basket_dropped"]
+        assert criteria["robot_robot_contact_steps"] == 0 and criteria["basket_max_tilt_deg"] < 5.0
+        assert world.success() is True
+
+
+def test_basket_criteria_detect_a_drop():
+    with World(scene="basket_carry", seed=0) as world:
+        world.ready()
+        body = world.body("basket")
+        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=world.client)
+        p.resetBasePositionAndOrientation(
+            body, [position[0], position[1], position[2] + 0.3], orientation, physicsClientId=world.client
+        )
+        world.step(240)
+        criteria = world.criteria()
+        assert criteria["basket_dropped"] and criteria["basket_lifted"] and world.success() is False
