@@ -130,11 +130,15 @@ class ArmModel:
         self._skeleton_ids = np.array(
             [[model.getFrameId(s.frame_a), model.getFrameId(s.frame_b)] for s in self.skeleton], dtype=int
         ).reshape(-1, 2)
+        self._skeleton_frames = [int(i) for i in np.unique(self._skeleton_ids)]
+        self._skeleton_slots = np.searchsorted(np.array(self._skeleton_frames, dtype=int), self._skeleton_ids)
         self.transform_base_to_world = (
             np.eye(4) if transform_base_to_world is None else np.asarray(transform_base_to_world, float)
         )
         if self.transform_base_to_world.shape != (4, 4):
             raise ValueError("transform_base_to_world must be 4x4")
+        self._base_is_identity = bool(np.allclose(self.transform_base_to_world, np.eye(4)))
+        self._identity_order = bool(np.array_equal(self._order, np.arange(len(self._order))))
         self._base = pin.SE3(self.transform_base_to_world[:3, :3], self.transform_base_to_world[:3, 3])
 
     # --- configuration helpers -------------------------------------------------------------------------
@@ -237,9 +241,34 @@ class ArmModel:
         return self._segment_endpoints()
 
     def _segment_endpoints(self) -> tuple[np.ndarray, np.ndarray]:
-        positions = np.array([self.data.oMf[i].translation for i in range(len(self.model.frames))])
-        positions = positions @ self.transform_base_to_world[:3, :3].T + self.transform_base_to_world[:3, 3]
-        return positions[self._skeleton_ids[:, 0]], positions[self._skeleton_ids[:, 1]]
+        positions = self._skeleton_frame_positions()
+        return positions[self._skeleton_slots[:, 0]], positions[self._skeleton_slots[:, 1]]
+
+    def _skeleton_frame_positions(self) -> np.ndarray:
+        oMf = self.data.oMf
+        positions = np.array([oMf[i].translation for i in self._skeleton_frames]).reshape(-1, 3)
+        if self._base_is_identity:
+            return positions
+        return positions @ self.transform_base_to_world[:3, :3].T + self.transform_base_to_world[:3, 3]
+
+    def skeleton_frame_positions(self, q: np.ndarray) -> np.ndarray:
+        """World positions (m) of the distinct skeleton frames, shape (f, 3), order ``skeleton_frame_names``.
+
+        This is the hot path of collision checking: one forward-kinematics pass and f vector reads.
+        """
+        q = np.asarray(q, dtype=float)
+        pin.framesForwardKinematics(self.model, self.data, q if self._identity_order else self._to_pin(q))
+        return self._skeleton_frame_positions()
+
+    @property
+    def skeleton_frame_names(self) -> list[str]:
+        """Names of the distinct skeleton frames."""
+        return [self.model.frames[i].name for i in self._skeleton_frames]
+
+    @property
+    def skeleton_slots(self) -> np.ndarray:
+        """(s, 2) indices into ``skeleton_frame_positions`` of every segment's endpoints."""
+        return self._skeleton_slots.copy()
 
     def skeleton_points_with_jacobians(
         self, q: np.ndarray, spacing: float = 0.05

@@ -1,0 +1,276 @@
+"""RRT and RRT-Connect in joint space.
+
+Both planners take the collision checker as a callable ``is_free(q) -> bool`` and optionally its batch
+form ``is_free_batch(qs) -> bool array``. Edges are checked at a resolution given as the largest joint
+change (rad) between consecutive checked configurations (the infinity norm), in van der Corput order
+(midpoint first, then quarter points, ...), which finds a blocked edge after few checks.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+IsFree = Callable[[np.ndarray], bool]
+IsFreeBatch = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass
+class PlanResult:
+    """Outcome of a planner run.
+
+    Attributes:
+        success: True if ``path`` connects start and goal.
+        path: (k, n) waypoints (rad) from start to goal; empty (0, n) on failure.
+        iterations: Sampling iterations used.
+        tree_sizes: Number of nodes in each tree.
+        seconds: Wall time (s).
+    """
+
+    success: bool
+    path: np.ndarray
+    iterations: int
+    tree_sizes: tuple[int, ...]
+    seconds: float
+
+
+class EdgeChecker:
+    """Checks straight joint-space segments at a fixed resolution.
+
+    Args:
+        is_free: Configuration validity callable.
+        resolution: Largest joint change (rad) between checked configurations, > 0.
+        is_free_batch: Optional batch validity callable; used for whole edges.
+    """
+
+    def __init__(
+        self, is_free: IsFree, resolution: float = 0.02, is_free_batch: IsFreeBatch | None = None
+    ) -> None:
+        if resolution <= 0:
+            raise ValueError(f"resolution must be > 0 rad, got {resolution}")
+        self.is_free = is_free
+        self.is_free_batch = is_free_batch
+        self.resolution = resolution
+        self._orders: dict[int, np.ndarray] = {}
+
+    def _order(self, n_steps: int) -> np.ndarray:
+        order = self._orders.get(n_steps)
+        if order is None:
+            order = _bisection_order(n_steps)
+            self._orders[n_steps] = order
+        return order
+
+    def edge_free(self, q_a: np.ndarray, q_b: np.ndarray) -> bool:
+        """True if every configuration on the segment (end ``q_b`` included, ``q_a`` excluded) is free."""
+        delta = q_b - q_a
+        n_steps = max(1, int(np.ceil(np.max(np.abs(delta)) / self.resolution)))
+        fractions = np.concatenate([[1.0], self._order(n_steps)])
+        if self.is_free_batch is not None:
+            chunk = 8
+            for i in range(0, len(fractions), chunk):
+                qs = q_a + fractions[i : i + chunk, None] * delta
+                if not np.all(self.is_free_batch(qs)):
+                    return False
+            return True
+        for f in fractions:
+            if not self.is_free(q_a + f * delta):
+                return False
+        return True
+
+
+def _bisection_order(n_steps: int) -> np.ndarray:
+    """Fractions k/n_steps, k = 1..n_steps-1, ordered coarse-to-fine (midpoint first)."""
+    if n_steps <= 1:
+        return np.zeros(0)
+    ordered: list[int] = []
+    seen = np.zeros(n_steps + 1, dtype=bool)
+    seen[0] = seen[n_steps] = True
+    intervals = [(0, n_steps)]
+    while intervals:
+        next_intervals = []
+        for lo, hi in intervals:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            if not seen[mid]:
+                seen[mid] = True
+                ordered.append(mid)
+            next_intervals += [(lo, mid), (mid, hi)]
+        intervals = next_intervals
+    return np.array(ordered, dtype=float) / n_steps
+
+
+class _Tree:
+    def __init__(self, root: np.ndarray, capacity: int = 1024) -> None:
+        self.nodes = np.empty((capacity, len(root)))
+        self.parents = np.empty(capacity, dtype=int)
+        self.nodes[0] = root
+        self.parents[0] = -1
+        self.size = 1
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        if self.size == len(self.nodes):
+            self.nodes = np.concatenate([self.nodes, np.empty_like(self.nodes)])
+            self.parents = np.concatenate([self.parents, np.empty_like(self.parents)])
+        self.nodes[self.size] = q
+        self.parents[self.size] = parent
+        self.size += 1
+        return self.size - 1
+
+    def nearest(self, q: np.ndarray) -> int:
+        diff = self.nodes[: self.size] - q
+        return int(np.argmin(np.einsum("ij,ij->i", diff, diff)))
+
+    def branch(self, index: int) -> list[np.ndarray]:
+        out = []
+        while index >= 0:
+            out.append(self.nodes[index])
+            index = int(self.parents[index])
+        return out[::-1]
+
+
+def _validate(start: np.ndarray, goal: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float) -> None:
+    if (
+        start.shape != goal.shape
+        or start.shape != lower.shape
+        or lower.shape != upper.shape
+        or start.ndim != 1
+    ):
+        raise ValueError("start, goal, lower and upper must be 1-D arrays of equal length")
+    if np.any(lower >= upper):
+        raise ValueError("every lower limit must be below its upper limit")
+    if np.any(start < lower) or np.any(start > upper) or np.any(goal < lower) or np.any(goal > upper):
+        raise ValueError("start and goal must lie within the joint limits")
+    if step <= 0:
+        raise ValueError(f"step must be > 0 rad, got {step}")
+
+
+def _steer(q_from: np.ndarray, q_to: np.ndarray, step: float) -> tuple[np.ndarray, bool]:
+    delta = q_to - q_from
+    dist = float(np.linalg.norm(delta))
+    if dist <= step:
+        return q_to.copy(), True
+    return q_from + delta * (step / dist), False
+
+
+def plan_rrt(
+    start: np.ndarray,
+    goal: np.ndarray,
+    is_free: IsFree,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    is_free_batch: IsFreeBatch | None = None,
+    step: float = 2.0,
+    goal_bias: float = 0.1,
+    resolution: float = 0.02,
+    max_iterations: int = 20000,
+    time_limit: float = 10.0,
+) -> PlanResult:
+    """Goal-biased RRT in joint space.
+
+    Args:
+        start: Start configuration (rad), must be free.
+        goal: Goal configuration (rad), must be free.
+        is_free: Validity callable.
+        lower: Lower joint limits (rad).
+        upper: Upper joint limits (rad).
+        rng: Random generator.
+        is_free_batch: Optional batch validity callable.
+        step: Extension range (rad, Euclidean in joint space). The defaults (2.0 for RRT, 1.0 for
+            RRT-Connect) were the fastest of 1.0/2.0/2.68 on the Panda wall problem; OMPL's default is
+            0.2 x the diagonal of the joint box (2.68 rad for the Panda).
+        goal_bias: Probability of sampling the goal.
+        resolution: Edge-check resolution (rad, largest joint change), <= 0.02 recommended.
+        max_iterations: Iteration cap.
+        time_limit: Wall-time cap (s).
+
+    Returns:
+        A ``PlanResult``.
+    """
+    start, goal, lower, upper = (np.asarray(a, float) for a in (start, goal, lower, upper))
+    _validate(start, goal, lower, upper, step)
+    if not 0.0 <= goal_bias <= 1.0:
+        raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+    t0 = time.perf_counter()
+    edges = EdgeChecker(is_free, resolution, is_free_batch)
+    if not is_free(start) or not is_free(goal):
+        return PlanResult(False, np.zeros((0, len(start))), 0, (0,), time.perf_counter() - t0)
+    tree = _Tree(start)
+    for iteration in range(1, max_iterations + 1):
+        if time.perf_counter() - t0 > time_limit:
+            break
+        target = goal if rng.random() < goal_bias else rng.uniform(lower, upper)
+        near = tree.nearest(target)
+        q_new, _ = _steer(tree.nodes[near], target, step)
+        if not edges.edge_free(tree.nodes[near], q_new):
+            continue
+        index = tree.add(q_new, near)
+        if np.linalg.norm(goal - q_new) <= step and edges.edge_free(q_new, goal):
+            goal_index = tree.add(goal, index) if not np.array_equal(q_new, goal) else index
+            path = np.array(tree.branch(goal_index))
+            return PlanResult(True, path, iteration, (tree.size,), time.perf_counter() - t0)
+    return PlanResult(False, np.zeros((0, len(start))), iteration, (tree.size,), time.perf_counter() - t0)
+
+
+def plan_rrt_connect(
+    start: np.ndarray,
+    goal: np.ndarray,
+    is_free: IsFree,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    is_free_batch: IsFreeBatch | None = None,
+    step: float = 1.0,
+    goal_bias: float = 0.05,
+    resolution: float = 0.02,
+    max_iterations: int = 20000,
+    time_limit: float = 10.0,
+) -> PlanResult:
+    """RRT-Connect (Kuffner & LaValle 2000): two trees, extend one, greedily connect the other.
+
+    ``goal_bias`` is the probability of sampling the other tree's root instead of a uniform sample.
+    Arguments are as for ``plan_rrt``.
+    """
+    start, goal, lower, upper = (np.asarray(a, float) for a in (start, goal, lower, upper))
+    _validate(start, goal, lower, upper, step)
+    if not 0.0 <= goal_bias <= 1.0:
+        raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+    t0 = time.perf_counter()
+    edges = EdgeChecker(is_free, resolution, is_free_batch)
+    if not is_free(start) or not is_free(goal):
+        return PlanResult(False, np.zeros((0, len(start))), 0, (0, 0), time.perf_counter() - t0)
+    tree_a, tree_b = _Tree(start), _Tree(goal)
+    a_is_start = True
+    for iteration in range(1, max_iterations + 1):
+        if time.perf_counter() - t0 > time_limit:
+            break
+        target = tree_b.nodes[0] if rng.random() < goal_bias else rng.uniform(lower, upper)
+        near = tree_a.nearest(target)
+        q_new, _ = _steer(tree_a.nodes[near], target, step)
+        if edges.edge_free(tree_a.nodes[near], q_new):
+            new_index = tree_a.add(q_new, near)
+            # Greedy connect of tree_b towards q_new.
+            b_index = tree_b.nearest(q_new)
+            while True:
+                q_next, reached = _steer(tree_b.nodes[b_index], q_new, step)
+                if not edges.edge_free(tree_b.nodes[b_index], q_next):
+                    break
+                b_index = tree_b.add(q_next, b_index)
+                if reached:
+                    branch_a = tree_a.branch(new_index)
+                    branch_b = tree_b.branch(b_index)[::-1][1:]  # drop the duplicate meeting node
+                    path = np.array(branch_a + branch_b)
+                    if not a_is_start:
+                        path = path[::-1]
+                    sizes = (tree_a.size, tree_b.size) if a_is_start else (tree_b.size, tree_a.size)
+                    return PlanResult(True, path, iteration, sizes, time.perf_counter() - t0)
+        tree_a, tree_b = tree_b, tree_a
+        a_is_start = not a_is_start
+    sizes = (tree_a.size, tree_b.size) if a_is_start else (tree_b.size, tree_a.size)
+    return PlanResult(False, np.zeros((0, len(start))), iteration, sizes, time.perf_counter() - t0)
