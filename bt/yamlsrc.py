@@ -81,6 +81,15 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."),
 )
 
+# Booleans as in YAML 1.2 too: only true/false. YAML 1.1 also reads yes/no/on/off as booleans, which turns
+# a value like `side: no` or a key named `on` into a bool behind the author's back.
+_BOOL_TAG = "tag:yaml.org,2002:bool"
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != _BOOL_TAG]
+    for first, resolvers in _Loader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver(_BOOL_TAG, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+
 
 def _loc(file: str, mark: yaml.Mark | None) -> Location:
     if mark is None:
