@@ -94,6 +94,14 @@ def test_literal_array_and_the_refusals():
     assert type_name(float | None) == "float | null"
 
 
+def test_yes_no_on_off_stay_strings(write, registry):
+    """YAML 1.2 booleans: the 'Norway problem' of YAML 1.1 (NO -> False) does not happen."""
+    path = write(
+        {"s.yaml": "world: none\nagents: {a: {tree: Succeed, blackboard: {country: NO, on: yes}}}\n"}
+    )
+    assert load(registry, path).agents["a"].blackboard == {"country": "NO", "on": "yes"}
+
+
 def test_leaf_literals_are_converted_at_load_time(write, registry):
     path = write(
         {
