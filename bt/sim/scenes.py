@@ -14,6 +14,7 @@ import pybullet as p
 from bt.sim import objects
 from bt.sim.camera import Camera
 from bt.sim.options import OptionSpec, resolve_options
+from bt.sim.robots.panda import CAMERA_VIEWS
 from bt.sim.transforms import matrix_to_pose, quaternion_yaw
 
 if TYPE_CHECKING:
@@ -243,7 +244,7 @@ class BasketCarryScene(Scene):
 class PickAndPlaceScene(Scene):
     """A Panda moves the banana from a table into a tray while two spheres fly through (design §8).
 
-    Layout (world frame, arm base at the origin facing +x): table top 0.10 m high at (0.55, -0.30),
+    Layout (world frame, arm base at the origin facing +x, its default base): table top 0.10 m high at (0.55, -0.30),
     tray at (0.45, 0.40), spheres inside x 0.25–0.95, z 0.2–0.6 m. Sphere ``sphere_red`` crosses the
     banana->tray route on most seeds; ``sphere_blue`` wanders and visits a point the wall hides from
     the ``scene`` camera. Cameras: ``scene`` (front, above) and ``side``.
@@ -280,7 +281,7 @@ class PickAndPlaceScene(Scene):
         self.route = np.array(
             [[*self.TABLE_XY, 0.30], [*self.TRAY_XY, 0.30]]
         )  # nominal carry route at travel height (m)
-        eye = np.array([1.6, 0.05, 1.15])
+        eye = np.array(CAMERA_VIEWS["scene"][0])
         hide_point = np.array([0.55, 0.85, 0.35])
         self.spheres: list[objects.MovingSphere] = []
         if options["spheres"]:
@@ -330,7 +331,7 @@ class PickAndPlaceScene(Scene):
                 near=0.1,
                 far=4.0,
                 eye=tuple(eye),
-                target=(0.45, 0.05, 0.2),
+                target=CAMERA_VIEWS["scene"][1],
                 depth_noise_std=noise,
             ),
         )
@@ -343,8 +344,8 @@ class PickAndPlaceScene(Scene):
                 vertical_fov_deg=55.0,
                 near=0.1,
                 far=4.0,
-                eye=(0.5, -1.45, 0.9),
-                target=(0.5, 0.15, 0.25),
+                eye=CAMERA_VIEWS["side"][0],
+                target=CAMERA_VIEWS["side"][1],
                 depth_noise_std=noise,
             ),
         )
@@ -376,6 +377,9 @@ class PickAndPlaceScene(Scene):
     def on_robots_added(self) -> None:
         arms = self.robots_of_model("panda")
         self._arm = arms[0] if arms else None
+        if self._arm is not None:  # the arm sees through the scene's cameras (with the scene's noise)
+            for name in ("scene", "side"):
+                self._arm.add_camera(name, self.world.camera(name))
         self._crossing = self.route_crossings()
 
     def pre_step(self) -> None:

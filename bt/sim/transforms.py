@@ -6,11 +6,23 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 
+def quaternion_to_matrix(quaternion_xyzw) -> np.ndarray:
+    """Return the 3x3 rotation matrix of an x-y-z-w quaternion (normalised first)."""
+    x, y, z, w = np.asarray(quaternion_xyzw, dtype=float) / np.linalg.norm(quaternion_xyzw)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
 def pose_to_matrix(position, quaternion_xyzw) -> np.ndarray:
     """Return the 4x4 homogeneous matrix of a position (m) and an x-y-z-w quaternion."""
     matrix = np.eye(4)
-    matrix[:3, :3] = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float)).as_matrix()
-    matrix[:3, 3] = np.asarray(position, dtype=float)
+    matrix[:3, :3] = quaternion_to_matrix(quaternion_xyzw)
+    matrix[:3, 3] = position
     return matrix
 
 
@@ -26,7 +38,7 @@ def yaw_quaternion(yaw_rad: float) -> np.ndarray:
 
 def quaternion_yaw(quaternion_xyzw) -> float:
     """Return the heading (rad) of an x-y-z-w quaternion: the angle of its x axis in the world x-y plane."""
-    x_axis = Rotation.from_quat(np.asarray(quaternion_xyzw, dtype=float)).apply([1.0, 0.0, 0.0])
+    x_axis = quaternion_to_matrix(quaternion_xyzw)[:, 0]
     return float(np.arctan2(x_axis[1], x_axis[0]))
 
 

@@ -33,8 +33,17 @@ def _fit_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
     return centre, float(np.sqrt(solution[3] + centre @ centre))
 
 
-def test_deprojected_points_lie_on_the_faces_of_a_known_box():
-    with World(scene="empty", seed=0) as world:
+def _world(renderer: str) -> World:
+    try:
+        return World(scene="empty", seed=0, renderer=renderer)
+    except RuntimeError as error:  # EGL is optional
+        pytest.skip(f"{renderer} renderer unavailable: {error}")
+
+
+@pytest.mark.parametrize("renderer", ["tiny", "egl"])
+def test_deprojected_points_lie_on_the_faces_of_a_known_box(renderer):
+    other = {"tiny": "egl", "egl": "tiny"}[renderer]
+    with _world(renderer) as world:
         half = np.array([0.10, 0.15, 0.08])
         centre, yaw = np.array([1.0, 0.1, 0.3]), 0.4
         box = add_box(world, "box", tuple(centre), tuple(half), yaw=yaw)
@@ -45,8 +54,8 @@ def test_deprojected_points_lie_on_the_faces_of_a_known_box():
         transform = pose_to_matrix(centre, p.getQuaternionFromEuler([0, 0, yaw]))
         error = _box_surface_distance(points, transform, half)
         assert error.max() <= 1e-3, f"max face distance {error.max() * 1000:.2f} mm"
-        # The convention matters: sampling at pixel centres (the EGL convention) misses by more.
-        wrong = dataclasses.replace(frame, renderer="egl").point_cloud(box)
+        # The convention matters: the other renderer's pixel sampling misses by more.
+        wrong = dataclasses.replace(frame, renderer=other).point_cloud(box)
         assert _box_surface_distance(wrong, transform, half).max() > 1e-3
         # The ground plane's points lie at z = 0.
         plane_points = frame.point_cloud(world.body("plane"))
@@ -134,6 +143,7 @@ def test_robot_and_scene_cameras_see_their_targets():
         world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
         world.ready()
         for name in ("scene", "side"):
+            assert world.robots["arm"].camera(name) is world.camera(name)
             frame = world.camera(name).capture()
             assert np.count_nonzero(frame.body_ids == world.body("banana")) > 50, name
             assert np.count_nonzero(frame.body_ids == world.body("tray")) > 500, name

@@ -151,6 +151,7 @@ def test_skeleton_chains_follow_the_links():
             np.hypot(nao_urdf.HAND_OFFSET_X, nao_urdf.HAND_OFFSET_Z),
         ]
         np.testing.assert_allclose(segment_lengths, expected, atol=1e-6)
+        assert np.count_nonzero(arm.camera("scene").capture().body_ids == arm.body_id) > 500
         panda_chain = arm.skeleton()["arm"]
         np.testing.assert_allclose(panda_chain[-1], arm.transform_end_effector_to_world()[:3, 3], atol=1e-9)
 

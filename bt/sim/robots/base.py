@@ -278,7 +278,7 @@ class Robot:
                 self.body_id,
                 joint.index,
                 p.POSITION_CONTROL,
-                targetPosition=float(np.clip(value, joint.lower, joint.upper)),
+                targetPosition=min(max(float(value), joint.lower), joint.upper),
                 force=float(effort),
                 physicsClientId=self._client,
                 **kwargs,
@@ -597,6 +597,11 @@ class Robot:
             raise ValueError(
                 f"robot {self.name!r}: no camera {name!r}; cameras: {sorted(self._cameras)}"
             ) from None
+
+    def add_camera(self, name: str, camera: Camera) -> Camera:
+        """Attach (or replace) a camera of this robot under ``name``."""
+        self._cameras[name] = camera
+        return camera
 
     def contacts_with(self, other_body: int) -> list:
         """Current contact points between this robot and ``other_body`` (see ``World.contacts``)."""

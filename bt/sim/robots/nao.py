@@ -258,15 +258,15 @@ class Nao(Robot):
             s = side[0].upper()
             offset = swing * np.sin(self._walk_phase + phase)
             lift = swing * max(0.0, np.cos(self._walk_phase + phase))
-            hip_side = np.clip(hip + offset - 0.5 * lift, -1.5358, 0.4840)
-            knee_side = np.clip(knee + lift, -0.0923, 2.1125)
+            hip_side = min(max(hip + offset - 0.5 * lift, -1.5358), 0.4840)
+            knee_side = min(max(knee + lift, -0.0923), 2.1125)
             ankle_side = -(hip_side + knee_side) if knee <= 1.0 else ankle
             targets.update(
                 {
                     f"{s}HipRoll": 0.0,
                     f"{s}HipPitch": float(hip_side),
                     f"{s}KneePitch": float(knee_side),
-                    f"{s}AnklePitch": float(np.clip(ankle_side, -1.1895, 0.9227)),
+                    f"{s}AnklePitch": float(min(max(ankle_side, -1.1895), 0.9227)),
                     f"{s}AnkleRoll": 0.0,
                 }
             )

@@ -8,6 +8,7 @@ from typing import ClassVar
 import numpy as np
 import pybullet_data
 
+from bt.sim.camera import Camera
 from bt.sim.options import OptionSpec
 from bt.sim.robots.base import Robot
 
@@ -15,12 +16,18 @@ ARM_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 FINGER_JOINTS = ["panda_finger_joint1", "panda_finger_joint2"]
 HOME_POSITIONS = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 MAX_GRIPPER_WIDTH = 0.08
+#: The arm's two views in its base frame: (eye, target) in m. The pick_and_place scene uses the same.
+CAMERA_VIEWS = {
+    "scene": ((1.6, 0.05, 1.15), (0.45, 0.05, 0.2)),
+    "side": ((0.5, -1.45, 0.9), (0.5, 0.15, 0.25)),
+}
 
 
 class Panda(Robot):
     """The Panda arm (fixed base) with a two-finger gripper.
 
-    The end-effector frame is the link ``panda_grasptarget`` (between the fingertips).
+    The end-effector frame is the link ``panda_grasptarget`` (between the fingertips). Cameras: a fixed
+    front view ``scene`` and a ``side`` view (``CAMERA_VIEWS``, placed relative to the base).
     """
 
     MODEL: ClassVar[str] = "panda"
@@ -29,6 +36,7 @@ class Panda(Robot):
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "gripper_force": OptionSpec(float, 40.0, "force limit of each finger (N)"),
         "home": OptionSpec(list, HOME_POSITIONS, "initial arm joint positions panda_joint1..7 (rad)"),
+        "camera_size": OptionSpec(list, [320, 240], "scene/side camera image size [width, height] (px)"),
     }
     SKELETON: ClassVar[dict] = {
         "arm": [(f"panda_link{i}", (0.0, 0.0, 0.0)) for i in range(0, 8)]
@@ -48,6 +56,22 @@ class Panda(Robot):
         self.reset_joint_positions(dict(zip(ARM_JOINTS, home, strict=True)))
         self.reset_joint_positions(dict.fromkeys(FINGER_JOINTS, MAX_GRIPPER_WIDTH / 2))
         self._gripper_target = MAX_GRIPPER_WIDTH
+        width, height = (int(v) for v in self.options["camera_size"])
+        transform = self.transform_base_to_world()
+        for camera_name, (eye, target) in CAMERA_VIEWS.items():
+            self.add_camera(
+                camera_name,
+                Camera(
+                    world,
+                    width=width,
+                    height=height,
+                    vertical_fov_deg=55.0,
+                    near=0.1,
+                    far=4.0,
+                    eye=tuple(transform[:3, :3] @ eye + transform[:3, 3]),
+                    target=tuple(transform[:3, :3] @ target + transform[:3, 3]),
+                ),
+            )
 
     def urdf_path(self) -> str:
         return os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
