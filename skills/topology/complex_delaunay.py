@@ -36,22 +36,22 @@ class DelaunayComplex:
     Attributes:
         points: (n, 3) vertex coordinates in the input frame, metres.
         vertex_used: (n,) bool, the vertex is part of the triangulation (qhull drops duplicates).
-        edge_cap: edges, and the edge ids of triangles, are only stored up to this length (metres).
-        edges: (E, 2) vertex ids, ``edges[:, 0] < edges[:, 1]``, sorted by ``edge_keys``.
+        edges: (E, 2) vertex ids of every Delaunay edge, ``edges[:, 0] < edges[:, 1]``, sorted by
+            ``edge_keys``.
         edge_keys: (E,) int64 ``u * n + v``, ascending.
         edge_lengths: (E,) metres.
         tri_vertices: (T, 3) vertex ids of every Delaunay triangle.
         tri_weights: (T,) longest edge, metres.
-        tri_edges: (T, 3) edge ids, ``-1`` for triangles longer than ``edge_cap``.
+        tri_edges: (T, 3) edge ids.
         tri_tets: (T, 2) the two tetrahedra on either side; ``n_tets`` stands for infinity.
-        tet_vertices: (M, 4) vertex ids.
+        tet_vertices: (M, 4) vertex ids, ascending.
+        tet_edges: (M, 6) edge ids.
         tet_weights: (M,) longest edge, metres.
         qhull_seconds: wall time of the Delaunay call alone.
     """
 
     points: np.ndarray
     vertex_used: np.ndarray
-    edge_cap: float
     edges: np.ndarray
     edge_keys: np.ndarray
     edge_lengths: np.ndarray
@@ -60,6 +60,7 @@ class DelaunayComplex:
     tri_edges: np.ndarray
     tri_tets: np.ndarray
     tet_vertices: np.ndarray
+    tet_edges: np.ndarray
     tet_weights: np.ndarray
     qhull_seconds: float = 0.0
 
@@ -102,19 +103,17 @@ def sort_with_order(keys: np.ndarray, key_bound: int) -> tuple[np.ndarray, np.nd
     return packed >> position_bits, packed & ((1 << position_bits) - 1)
 
 
-def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayComplex:
+def build_delaunay_complex(points: np.ndarray) -> DelaunayComplex:
     """Delaunay-triangulate a cloud and tabulate its simplices.
 
     Args:
         points: (n, 3) finite coordinates, metres, n >= 5 and not all coplanar.
-        edge_cap: longest edge (metres) any complex built from this table will use; longer edges are
-            not tabulated (saves the dominant sort), triangles and tetrahedra are always all kept.
 
     Returns:
         The tabulated complex.
 
     Raises:
-        ValueError: on a bad shape, non-finite values, too few or degenerate points, or edge_cap <= 0.
+        ValueError: on a bad shape, non-finite values, too few or degenerate points.
     """
     points = np.asarray(points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3:
@@ -123,8 +122,6 @@ def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayCompl
         raise ValueError("points contain NaN or infinite values")
     if points.shape[0] < 5:
         raise ValueError(f"need at least 5 points for a 3-D Delaunay triangulation, got {points.shape[0]}")
-    if not edge_cap > 0:
-        raise ValueError(f"edge_cap must be positive, got {edge_cap}")
     started = time.perf_counter()
     try:
         tri = Delaunay(points)
@@ -143,51 +140,47 @@ def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayCompl
     vertex_used = np.zeros(n, dtype=bool)
     vertex_used[tets.ravel()] = True
 
+    # Unique edges (sort of packed keys, then run starts) and the edge id of every tetrahedron edge slot.
     slot_a = [a for a, _ in _TET_EDGES]
     slot_b = [b for _, b in _TET_EDGES]
-    delta = points[tets[:, slot_a]] - points[tets[:, slot_b]]
-    tet_edge_len = np.sqrt(np.einsum("mkj,mkj->mk", delta, delta))
-    tet_weights = tet_edge_len.max(axis=1)
-
-    # Unique edges up to the cap (sort + run starts; faster than np.unique here) and the edge id of every
-    # tetrahedron edge slot, -1 for longer ones.
-    slot_keys = tets[:, slot_a] * n + tets[:, slot_b]
-    short = tet_edge_len <= edge_cap
-    short_flat = np.flatnonzero(short.ravel())
-    sorted_keys, key_order = sort_with_order(slot_keys.ravel()[short_flat], n * n)
+    slot_keys = (tets[:, slot_a] * n + tets[:, slot_b]).ravel()
+    sorted_keys, key_order = sort_with_order(slot_keys, n * n)
     run_start = np.ones(len(sorted_keys), dtype=bool)
     run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
-    edge_keys = sorted_keys[run_start]
-    slot_edge = np.full(slot_keys.size, -1, dtype=np.int64)
-    slot_edge[short_flat[key_order]] = np.cumsum(run_start) - 1
-    slot_edge = slot_edge.reshape(slot_keys.shape)
+    all_keys = sorted_keys[run_start]
+    all_lengths = np.linalg.norm(points[all_keys // n] - points[all_keys % n], axis=1)
+    slot_all = np.empty(len(slot_keys), dtype=np.int64)
+    slot_all[key_order] = np.cumsum(run_start) - 1
+    slot_all = slot_all.reshape(n_tets, 6)
+    slot_lengths = all_lengths[slot_all]
+    tet_weights = slot_lengths.max(axis=1)
+    edge_keys = all_keys
+    edge_lengths = all_lengths
     edges = np.stack([edge_keys // n, edge_keys % n], axis=1)
-    edge_lengths = tet_edge_len.ravel()[short_flat[key_order]][run_start]
 
     # Each interior triangle is seen from both tetrahedra: keep it once, from the lower tet id.
     tet_ids = np.arange(n_tets)
-    tri_blocks, side_blocks, edge_blocks, len_blocks = [], [], [], []
-    for opposite, face in enumerate(_FACES_OPPOSITE):
-        other = neighbours[:, opposite]
-        keep = (other == -1) | (tet_ids < other)
-        slots = [_TET_EDGES.index((face[0], face[1])), _TET_EDGES.index((face[0], face[2]))]
-        slots.append(_TET_EDGES.index((face[1], face[2])))
-        tri_blocks.append(tets[keep][:, face])
-        side_blocks.append(
-            np.stack([tet_ids[keep], np.where(other[keep] == -1, n_tets, other[keep])], axis=1)
-        )
-        edge_blocks.append(slot_edge[keep][:, slots])
-        len_blocks.append(tet_edge_len[keep][:, slots].max(axis=1))
-    tri_vertices = np.concatenate(tri_blocks)
-    tri_tets = np.concatenate(side_blocks)
-    tri_edges = np.concatenate(edge_blocks)
-    tri_weights = np.concatenate(len_blocks)
-    tri_edges[np.any(tri_edges < 0, axis=1)] = -1
+    keep = (neighbours == -1) | (tet_ids[:, None] < neighbours)
+    tet_of, opposite = np.nonzero(keep)
+    face_table = np.asarray(_FACES_OPPOSITE)
+    slot_table = np.asarray(
+        [
+            [_TET_EDGES.index((f[0], f[1])), _TET_EDGES.index((f[0], f[2])), _TET_EDGES.index((f[1], f[2]))]
+            for f in _FACES_OPPOSITE
+        ]
+    )
+    rows = tet_of[:, None]
+    tri_vertices = tets[rows, face_table[opposite]]
+    other = neighbours[tet_of, opposite]
+    tri_tets = np.stack([tet_of, np.where(other == -1, n_tets, other)], axis=1)
+    tri_slots = slot_table[opposite]
+    tri_edges = slot_all[rows, tri_slots]
+    tri_lengths = all_lengths[slot_all[rows, tri_slots]]
+    tri_weights = np.maximum(np.maximum(tri_lengths[:, 0], tri_lengths[:, 1]), tri_lengths[:, 2])
 
     return DelaunayComplex(
         points=points,
         vertex_used=vertex_used,
-        edge_cap=float(edge_cap),
         edges=edges,
         edge_keys=edge_keys,
         edge_lengths=edge_lengths,
@@ -196,6 +189,7 @@ def build_delaunay_complex(points: np.ndarray, edge_cap: float) -> DelaunayCompl
         tri_edges=tri_edges,
         tri_tets=tri_tets,
         tet_vertices=tets,
+        tet_edges=slot_all,
         tet_weights=tet_weights,
         qhull_seconds=qhull_seconds,
     )
@@ -230,7 +224,7 @@ class BettiCurve:
 
 
 def betti_curve(cx: DelaunayComplex, d_values: np.ndarray) -> BettiCurve:
-    """Betti numbers beta0..beta2 of ``K_d`` for every ``d`` in ``d_values`` (all <= ``cx.edge_cap``).
+    """Betti numbers beta0..beta2 of ``K_d`` for every ``d`` in ``d_values``.
 
     Args:
         cx: the tabulated complex.
@@ -238,13 +232,8 @@ def betti_curve(cx: DelaunayComplex, d_values: np.ndarray) -> BettiCurve:
 
     Returns:
         The sampled curve.
-
-    Raises:
-        ValueError: if a value exceeds the complex's edge cap.
     """
     d_values = np.asarray(d_values, dtype=np.float64)
-    if np.any(d_values > cx.edge_cap * (1 + 1e-12)):
-        raise ValueError(f"d values must be <= the complex edge cap {cx.edge_cap}")
     n = cx.n_points
     n_vertices = int(cx.vertex_used.sum())
     primal = coo_matrix((cx.edge_lengths, (cx.edges[:, 0], cx.edges[:, 1])), shape=(n, n)).tocsr()

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from skills.topology.complex_annotate import Annotation, annotate
@@ -147,7 +148,7 @@ def choose_edge_length(cx: DelaunayComplex, spacing: float, d_high: float) -> tu
     """Automatic ``d`` (module docstring, step 2).
 
     Args:
-        cx: tabulated complex with ``edge_cap >= d_high``.
+        cx: tabulated complex.
         spacing: median nearest-neighbour distance, metres.
         d_high: top of the sweep, metres.
 
@@ -156,7 +157,7 @@ def choose_edge_length(cx: DelaunayComplex, spacing: float, d_high: float) -> tu
     """
     k_max = int(np.floor(_GRID_STEPS_PER_OCTAVE * np.log2(d_high / spacing) + 1e-9))
     k_values = np.arange(_GRID_STEPS_PER_OCTAVE, max(k_max, _GRID_STEPS_PER_OCTAVE) + 1)
-    d_values = np.minimum(spacing * 2.0 ** (k_values / _GRID_STEPS_PER_OCTAVE), cx.edge_cap)
+    d_values = spacing * 2.0 ** (k_values / _GRID_STEPS_PER_OCTAVE)
     curve = betti_curve(cx, d_values)
     window = _GRID_STEPS_PER_OCTAVE * _PLATEAU_OCTAVES
     b1 = curve.beta1
@@ -172,42 +173,33 @@ def choose_edge_length(cx: DelaunayComplex, spacing: float, d_high: float) -> tu
 
 
 def _annotate_subcomplex(
-    cx: DelaunayComplex, edge_ids: np.ndarray, tri_mask: np.ndarray, extra_edges: np.ndarray | None = None
+    cx: DelaunayComplex, edge_ids: np.ndarray, tri_mask: np.ndarray
 ) -> tuple[Annotation, np.ndarray]:
     """Annotate a 2-complex of ``cx``.
 
     Args:
         cx: the tabulated complex.
-        edge_ids: cx edge ids of the complex's edges (they get local ids 0..len-1 in this order).
+        edge_ids: cx edge ids of the complex's edges (they get local ids 0..len-1 in this order); must
+            contain every edge of the triangles.
         tri_mask: (T,) its triangles.
-        extra_edges: (k, 2) further vertex pairs (ascending ids) not tabulated in cx, appended after.
 
     Returns:
         (annotation over the local edge ids, complement region label of every tet and of infinity).
     """
-    n = cx.n_points
     local = np.full(len(cx.edges), -1, dtype=np.int64)
     local[edge_ids] = np.arange(len(edge_ids))
-    edges = cx.edges[edge_ids]
-    tri_edges = np.where(cx.tri_edges[tri_mask] >= 0, local[cx.tri_edges[tri_mask]], -1)
-    missing = np.flatnonzero(np.any(tri_edges < 0, axis=1))
-    if len(missing):
-        if extra_edges is None:
-            extra_edges = np.zeros((0, 2), dtype=np.int64)
-        edges = np.vstack([edges, extra_edges])
-        keys = edges[:, 0].astype(np.int64) * n + edges[:, 1]
-        order = np.argsort(keys)
-        tv = cx.tri_vertices[tri_mask][missing]
-        tri_keys = np.stack(
-            [tv[:, 0] * n + tv[:, 1], tv[:, 0] * n + tv[:, 2], tv[:, 1] * n + tv[:, 2]], axis=1
-        )
-        pos = np.minimum(np.searchsorted(keys[order], tri_keys), len(keys) - 1)
-        if not np.array_equal(keys[order][pos], tri_keys):
-            raise RuntimeError("a triangle edge is missing from the complex's edge list")
-        tri_edges[missing] = order[pos]
+    tri_edges = local[cx.tri_edges[tri_mask]]
+    if np.any(tri_edges < 0):
+        raise RuntimeError("a triangle edge is missing from the complex's edge list")
     n_regions, labels = complement_regions(cx, tri_mask)
-    lengths = np.linalg.norm(cx.points[edges[:, 0]] - cx.points[edges[:, 1]], axis=1)
-    result = annotate(n, edges, lengths, tri_edges, labels[cx.tri_tets[tri_mask]], n_regions)
+    result = annotate(
+        cx.n_points,
+        cx.edges[edge_ids],
+        cx.edge_lengths[edge_ids],
+        tri_edges,
+        labels[cx.tri_tets[tri_mask]],
+        n_regions,
+    )
     return result, labels
 
 
@@ -306,8 +298,7 @@ def extract_loops_detailed(
         raise ValueError("more than half of the points are duplicates; deduplicate or voxel-downsample first")
     diagonal = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
     d_high = max(min(_MAX_SPACING_FACTOR * spacing, 0.5 * diagonal), 2 * np.sqrt(2) * spacing)
-    cap = float(edge_length) if edge_length is not None else d_high
-    cx = build_delaunay_complex(points, cap)
+    cx = build_delaunay_complex(points)
     seconds["delaunay"] = time.perf_counter() - t_start
 
     t0 = time.perf_counter()
@@ -326,25 +317,25 @@ def extract_loops_detailed(
 
     t0 = time.perf_counter()
     infinity_label = labels[cx.n_tets]
-    void_tris = ~tri_in & (labels[cx.tri_tets[:, 0]] != infinity_label)
-    if void_tris.any():
-        filled = (
-            tri_in
-            | (labels[cx.tri_tets[:, 0]] != infinity_label)
-            | (labels[cx.tri_tets[:, 1]] != infinity_label)
-        )
-        added = filled & ~tri_in
-        tv = cx.tri_vertices[added]
-        pairs = np.concatenate([tv[:, [0, 1]], tv[:, [0, 2]], tv[:, [1, 2]]])
-        pair_keys = np.unique(pairs[:, 0].astype(np.int64) * cx.n_points + pairs[:, 1])
-        extra_keys = np.setdiff1d(pair_keys, cx.edge_keys[edge_in], assume_unique=True)
-        extra = np.stack([extra_keys // cx.n_points, extra_keys % cx.n_points], axis=1)
-        ann_f, _ = _annotate_subcomplex(cx, edge_in, filled, extra)
-        filled_annotation = ann_f.edge_annotation[: len(edge_in)]
-        beta1_filled = ann_f.beta1
-    else:
-        filled_annotation = ann_k.edge_annotation
-        beta1_filled = ann_k.beta1
+    filled_tet = labels[: cx.n_tets] != infinity_label  # tets of K and of bounded complement regions
+    filled = tri_in | filled_tet[cx.tri_tets[:, 0]] | np.append(filled_tet, False)[cx.tri_tets[:, 1]]
+    filled_annotation = ann_k.edge_annotation
+    beta1_filled = ann_k.beta1
+    if np.any(filled & ~tri_in):
+        # Euler characteristic of the filled complex (its complement is connected, so beta2 = 0). When
+        # beta1 is unchanged no class dies (filling maps H1 onto H1 when each void's boundary is
+        # connected) and the filled annotation is not needed.
+        edge_filled = cx.edge_lengths <= d
+        edge_filled[cx.tri_edges[filled].ravel()] = True
+        k_graph = graph_from_edges(cx.n_points, cx.edges[edge_in], cx.edge_lengths[edge_in])
+        beta0 = connected_components(k_graph, directed=False)[0] - int(np.sum(~cx.vertex_used))
+        euler = int(cx.vertex_used.sum()) - int(edge_filled.sum()) + int(filled.sum()) - int(filled_tet.sum())
+        beta1_filled = beta0 - euler
+        if beta1_filled != ann_k.beta1:
+            extra = np.flatnonzero(edge_filled & (cx.edge_lengths > d))
+            ann_f, _ = _annotate_subcomplex(cx, np.concatenate([edge_in, extra]), filled)
+            filled_annotation = ann_f.edge_annotation[: len(edge_in)]
+            beta1_filled = ann_f.beta1
     seconds["annotation"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()

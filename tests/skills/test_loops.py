@@ -174,7 +174,7 @@ def test_beta1_and_basis_match_boundary_ranks_on_small_complexes(shape):
         points = torus_points(220, rng)
     else:
         points = rng.normal(scale=0.05, size=(120, 3))
-    cx = build_delaunay_complex(points, 0.2)
+    cx = build_delaunay_complex(points)
     spacing = np.median(np.sort(np.linalg.norm(points[:, None] - points[None], axis=2), axis=1)[:, 1])
     checked_nonzero = False
     for d in spacing * np.array([1.5, 2.5, 4.0, 6.0, 9.0]):
