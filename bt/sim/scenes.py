@@ -246,7 +246,8 @@ class PickAndPlaceScene(Scene):
 
     Layout (world frame, arm base at the origin facing +x, its default base): table top 0.10 m high at (0.55, -0.30),
     tray at (0.45, 0.40), spheres inside x 0.25–0.95, z 0.2–0.6 m. Sphere ``sphere_red`` crosses the
-    banana->tray route on most seeds; ``sphere_blue`` wanders and visits a point the wall hides from
+    banana->tray route on most seeds (43 of seeds 0-49 have a crossing sphere); ``sphere_blue`` wanders, crosses on
+    some seeds and visits a point the wall hides from
     the ``scene`` camera. Cameras: ``scene`` (front, above) and ``side``.
     """
 
@@ -255,7 +256,7 @@ class PickAndPlaceScene(Scene):
         "depth_noise_std": OptionSpec(float, 0.001, "depth noise sigma of the scene cameras (m)"),
         "spheres": OptionSpec(bool, True, "add the two moving spheres"),
         "crossing_probability": OptionSpec(
-            float, 0.85, "chance per seed that the red sphere crosses the route"
+            float, 0.9, "chance per seed that the red sphere crosses the route (the blue one: half that)"
         ),
         "speed_range": OptionSpec(list, [0.3, 0.8], "sphere speed range [min, max] (m/s)"),
         "camera_size": OptionSpec(list, [320, 240], "scene camera image size [width, height] (px)"),
@@ -290,12 +291,20 @@ class PickAndPlaceScene(Scene):
             self.red_crosses = bool(rng.uniform() < options["crossing_probability"])
             red_points = []
             for k in range(6):
-                far = [rng.uniform(0.8, 0.95), rng.uniform(-0.3, 0.45), rng.uniform(0.25, 0.5)]
-                near = [rng.uniform(0.28, 0.38), rng.uniform(-0.25, 0.35), rng.uniform(0.2, 0.4)]
+                far = [rng.uniform(0.8, 0.95), rng.uniform(-0.3, 0.45), rng.uniform(0.22, 0.45)]
+                near = [rng.uniform(0.28, 0.38), rng.uniform(-0.25, 0.35), rng.uniform(0.22, 0.4)]
                 red_points.append(far if (k % 2 == 0 or not self.red_crosses) else near)
             blue_points = [hide_point]
-            for _ in range(4):
-                blue_points.append([rng.uniform(0.62, 0.9), rng.uniform(-0.4, 0.8), rng.uniform(0.25, 0.55)])
+            self.blue_crosses = bool(rng.uniform() < 0.5 * options["crossing_probability"])
+            for k in range(4):
+                if k == 2 and self.blue_crosses:
+                    blue_points.append(
+                        [rng.uniform(0.3, 0.4), rng.uniform(-0.2, 0.3), rng.uniform(0.22, 0.4)]
+                    )
+                else:
+                    blue_points.append(
+                        [rng.uniform(0.62, 0.9), rng.uniform(-0.4, 0.8), rng.uniform(0.25, 0.55)]
+                    )
             red = objects.MovingSphere(
                 world,
                 "sphere_red",
