@@ -244,11 +244,11 @@ class BasketCarryScene(Scene):
 class PickAndPlaceScene(Scene):
     """A Panda moves the banana from a table into a tray while two spheres fly through (design §8).
 
-    Layout (world frame, arm base at the origin facing +x, its default base): table top 0.10 m high at (0.55, -0.30),
-    tray at (0.45, 0.40), spheres inside x 0.25–0.95, z 0.2–0.6 m. Sphere ``sphere_red`` crosses the
-    banana->tray route on most seeds (43 of seeds 0-49 have a crossing sphere); ``sphere_blue`` wanders, crosses on
-    some seeds and visits a point the wall hides from
-    the ``scene`` camera. Cameras: ``scene`` (front, above) and ``side``.
+    Layout (world frame; the arm's default base is the origin, facing +x): table top 0.10 m high at
+    (0.55, -0.30), tray at (0.45, 0.40), spheres inside x 0.25–0.95, z 0.2–0.6 m. ``sphere_red``
+    crosses the banana->tray route on most seeds, ``sphere_blue`` on some (43 of seeds 0–49 have a
+    crossing sphere); ``sphere_blue`` also visits a point that the wall hides from the ``scene`` camera.
+    Cameras: ``scene`` (front, above) and ``side``, also mounted on the arm as its cameras.
     """
 
     NAME: ClassVar[str] = "pick_and_place"
