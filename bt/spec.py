@@ -855,7 +855,55 @@ class Loader:
                                  (loc_yb.loc, f"{y} meets '{b}' first here ({loc_yb.path})"),
                                  (loc_ya.loc, f"{y} then meets '{a}' here ({loc_ya.path})")],
                     )
+        self._check_barrier_cycles(orders, barriers)
         return barriers
+
+    def _check_barrier_cycles(self, orders: dict[str, dict[tuple[str, str], tuple[NodeSpec, NodeSpec]]],
+                              barriers: dict[str, tuple[frozenset[str], SyncMode]]) -> None:
+        """Possible deadlocks among three or more barriers: p waits at a before b, q at b before c, r at c before a.
+
+        Each agent then waits for one that is stuck at an earlier barrier of the cycle. Two-barrier cycles are
+        the opposite-order check above. Consecutive orders must come from different agents: an agent that
+        meets a, b and c in a row is one order a -> c, not a wait at b.
+        """
+        edges: dict[str, list[tuple[str, str]]] = {}
+        for agent in sorted(orders):
+            for a, b in sorted(orders[agent]):
+                if a in barriers and b in barriers:
+                    edges.setdefault(a, []).append((b, agent))
+
+        def search(start: str, node: str, path: list[tuple[str, str, str]], seen: set[str]):
+            for nxt, agent in edges.get(node, []):
+                if path and agent == path[-1][2]:
+                    continue
+                if nxt == start:
+                    if len(path) >= 2 and agent != path[0][2]:
+                        return [*path, (node, nxt, agent)]
+                    continue
+                if nxt in seen or nxt < start:
+                    continue
+                found = search(start, nxt, [*path, (node, nxt, agent)], seen | {nxt})
+                if found:
+                    return found
+            return None
+
+        reported: set[frozenset[str]] = set()
+        for start in sorted(edges):
+            cycle = search(start, start, [], {start})
+            if cycle is None or frozenset(a for a, _, _ in cycle) in reported:
+                continue
+            reported.add(frozenset(a for a, _, _ in cycle))
+            chain = " -> ".join([*(a for a, _, _ in cycle), start])
+            waits = ", ".join(f"{agent} meets '{a}' before '{b}'" for a, b, agent in cycle)
+            first_node = orders[cycle[0][2]][(cycle[0][0], cycle[0][1])][0]
+            related = []
+            for index, (a, b, agent) in enumerate(cycle):
+                node_a, node_b = orders[agent][(a, b)]
+                if index:
+                    related.append((node_a.loc, f"{agent} meets '{a}' here ({node_a.path})"))
+                related.append((node_b.loc, f"{agent} then meets '{b}' here ({node_b.path})"))
+            self._err(first_node.loc, f"possible deadlock: barriers {chain} form a cycle: {waits}", first_node.path,
+                      related=related)
 
 
 def _relative_keys(y: Y) -> set[str]:
