@@ -329,6 +329,37 @@ def test_the_opposite_order_is_reported_with_all_four_locations(write, registry)
     ]
 
 
+def _three_agents(p: str, q: str, r: str) -> dict[str, str]:
+    def seq(first: str, second: str) -> str:
+        return (
+            f"Sequence:\n  memory: true\n  children:\n    - Sync: {{barrier: {first}, child: Succeed}}\n"
+            f"    - Sync: {{barrier: {second}, child: Succeed}}\n"
+        )
+
+    return {
+        "s.yaml": "world: {scene: none, max_sim_time: 3}\nagents:\n  p: {tree: p.yaml}\n  q: {tree: q.yaml}\n"
+        "  r: {tree: r.yaml}\n",
+        "p.yaml": seq(*p),
+        "q.yaml": seq(*q),
+        "r.yaml": seq(*r),
+    }
+
+
+def test_a_three_way_cycle_is_reported_and_really_hangs(write, registry, monkeypatch):
+    """p: a then b, q: b then c, r: c then a. Refused; with the check switched off the run never ends."""
+    files = _three_agents("ab", "bc", "ca")
+    with pytest.raises(SpecErrors, match=r"barriers a -> b -> c -> a form a cycle"):
+        load(registry, write(files))
+    monkeypatch.setattr(Loader, "_check_barrier_cycles", lambda self, orders, barriers: None)
+    result = Runner(load(registry, write(files))).run()
+    assert result.exit_reason == "max_sim_time" and set(result.roots.values()) == {"RUNNING"}
+
+
+def test_three_agents_in_a_consistent_order_run(write, registry):
+    scenario = load(registry, write(_three_agents("ab", "bc", "ac")))
+    assert Runner(scenario).run().exit_code == 0
+
+
 def test_finish_mode_nests_in_the_order_check(write, registry):
     """A finish-mode Sync is met after its child: Sync[a, finish](Sync[b]) meets b before a."""
     outer_finish = """
