@@ -20,31 +20,37 @@ Two agents, Algorithm 3, as implemented by :func:`secure_pair` (our geometric re
    17 cm apart under a 24 cm basket handle could never pass, although they carry it.
 3. Preliminary hook: every internal vertex of each agent is farther than ``r_int`` from every
    external vertex of the other.
-4. Virtual links join the two agents' external vertices (tip and base of each). Of the two ways to
-   pair them we take the one whose links do not cross when seen along the normal of the
-   manipulators' common plane (the least-squares plane of both chains), i.e. the seed's "edges that
-   do not cross"; in 3-D two segments almost never meet, so crossing only means something in that
-   view. This gives one closed polygon, the *virtually closed manipulator*.
-5. "The loop traverses the area of the virtually closed manipulator": we span the polygon by the fan
-   of triangles from its centre to its edges (the same construction as the loop's effective
-   traversable area) and count the loop's crossings through it, **unsigned**. The seed's line 18
-   tests GLI(v_manip, loop) == 0, the *signed* count; that misses hooks that face inward, where the
-   loop passes through the polygon twice in opposite directions (GLI 0, yet the loop slides off
-   both hooks). Zero crossings implies GLI == 0, so our test is the seed's test made strict; both
-   numbers are reported.
-6. Not traversed and preliminarily hooked: secure.
-7. (Our addition, ``check_escape_directions``; on by default.) Each agent's virtually closed hook
-   is pierced by the loop at a point p; seen in the common plane the loop can leave that hook by
-   translation only through its gap (the tip-base closing segment), i.e. along the cone of
-   directions from p to the gap. If the two agents' cones share a direction, the rigid loop slides
-   off both hooks at once (two forearms through a handle pointing the same way), so the pair is not
-   secure even when steps 1-6 pass. Opposed hooks (forearms pointing in opposite directions, or C
-   hooks opening away from each other) have disjoint cones.
+4. Virtual links join the two agents' external vertices (tip and base of each) into one closed
+   polygon, the *virtually closed manipulator* (:func:`virtual_manipulator`): of the two pairings
+   we take the one whose links do not cross seen along the normal of the manipulators' common
+   (least-squares) plane. Its signed GLI with the loop, the seed's line-18 quantity, is reported in
+   ``linking``.
+5. "Is the area of the virtually closed manipulator traversed by the loop?" The seed's line 18
+   asks GLI(v_manip, loop) == 0, a *signed* count. It cannot tell the two cases apart that it is
+   meant to separate: two hooks facing inward (each wraps the loop's wire from outside, its
+   opening toward the partner) let the loop pass through the polygon twice in opposite directions,
+   GLI 0, yet the loop slides out of both openings. And testing the polygon's area directly (a
+   spanning surface, or winding numbers in a projection) proved fragile: the tip-to-shoulder links
+   run within millimetres of the partner's upper arm in a real carry, and which side they pass
+   flips the answer. So we decide it hook by hook, which is what the test is for ("facing away"
+   vs "facing inward"): a hook faces inward when its own virtual closing segment (tip -> base), not
+   its arm, passes through the loop's effective traversable area (the fan triangles of
+   :func:`skills.topology.loop_geometry.loop_geometry`); the arm then wraps the loop from outside,
+   and in the seed's planar picture the loop passes through the virtually closed manipulator
+   there. ``traversals`` counts those crossings; any makes the pair not secure.
+6. Preliminarily hooked and no inward hook: secure, unless step 7 objects.
+7. (Our addition, ``check_escape_directions``, on by default.) Each agent's virtually closed hook
+   is pierced by the loop at points p; seen in the common plane the rigid loop leaves that hook by
+   translation only through its opening (the tip-base segment), i.e. along the cone of directions
+   from p to the opening. If the two agents' cones share a direction, the loop slides off both
+   hooks at once (two forearms through a handle pointing the same way), which steps 1-6 accept.
+   Opposed hooks (forearms pointing in opposite directions, or C hooks opening away from each
+   other) have disjoint cones.
 
 More than two agents: secure when any single agent or any pair is (the seed's sufficient test).
 
-Every clearance below ``min_clearance`` (between the loop and a manipulator or a virtual link)
-makes the test return "not secure" with the reason: near-crossings make linking numbers
+A clearance below ``min_clearance`` between the loop and a manipulator (or its virtual closing
+segment) makes the test return "not secure" with the reason: near-crossings make linking numbers
 untrustworthy.
 """
 
@@ -58,7 +64,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.distance import cdist, pdist
 
-from skills.topology.loop_geometry import fan_triangles, fit_plane, loop_vertices
+from skills.topology.loop_geometry import fan_triangles, fit_plane, loop_geometry, loop_vertices
 from skills.topology.writhe import clearance, gli
 
 __all__ = [
@@ -201,8 +207,9 @@ def _segment_triangle_crossings(
 ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """Which segments cross which triangles (Moeller-Trumbore), vectorised over all pairs.
 
-    Triangles are (apex, v_i, v_{i+1}) fans; the half-open rules (u > 0, v >= 0 on a triangle,
-    t in [0, 1) on a segment) count a crossing through a shared spoke or a shared segment end once.
+    Hits are accepted with a small tolerance on the barycentric and segment parameters, so a
+    crossing exactly through the fan's apex, a shared spoke or a loop vertex is found by every
+    triangle/segment involved; :func:`surface_crossings` then merges coincident hits into one.
 
     Returns:
         ``(hit (L, P), points (L, P, 3), signs (L, P))``; sign +1 when the segment runs along the
@@ -222,7 +229,9 @@ def _segment_triangle_crossings(
     qvec = np.cross(tvec, edge1[None])
     v = np.einsum("lpk,lpk->lp", direction, qvec) * inverse
     t = np.einsum("pk,lpk->lp", edge2, qvec) * inverse
-    hit = valid & (u > 0.0) & (v >= 0.0) & (u + v <= 1.0) & (t >= 0.0) & (t < 1.0)
+    tolerance = 1e-9
+    hit = valid & (u >= -tolerance) & (v >= -tolerance) & (u + v <= 1.0 + tolerance)
+    hit &= (t >= -tolerance) & (t <= 1.0 + tolerance)
     points = starts[:, None, :] + t[..., None] * direction
     signs = -np.sign(det)
     return hit, points, signs
@@ -231,9 +240,11 @@ def _segment_triangle_crossings(
 def surface_crossings(polygon: ArrayLike, loop: object) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Where a closed loop crosses the fan surface spanned by a closed polygon.
 
-    The surface is the fan of triangles from the polygon's vertex centroid to its edges. The signed
-    count equals the linking number of polygon and loop (the surface is bounded by the polygon); the
-    unsigned count says whether the loop traverses the polygon's area at all.
+    The surface is the fan of triangles from the polygon's vertex centroid to its edges (for a convex
+    planar polygon, the polygon's own area). The signed count equals the linking number of polygon
+    and loop (the surface is bounded by the polygon); the unsigned count says whether the loop
+    traverses the polygon's area at all. Hits closer together than 1e-7 of the scene's extent count
+    as one crossing.
 
     Args:
         polygon: (p, 3) closed polygon (closing edge implied), metres.
@@ -245,8 +256,22 @@ def surface_crossings(polygon: ArrayLike, loop: object) -> tuple[NDArray[np.floa
     polygon_array = loop_vertices(polygon, "polygon")
     loop_array = loop_vertices(loop)
     triangles = fan_triangles(polygon_array, polygon_array.mean(axis=0))
-    hit, points, signs = _segment_triangle_crossings(loop_array, np.roll(loop_array, -1, axis=0), triangles)
-    return points[hit], signs[hit]
+    return _merged_crossings(loop_array, np.roll(loop_array, -1, axis=0), triangles)
+
+
+def _merged_crossings(
+    starts: NDArray, ends: NDArray, triangles: NDArray
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Crossing points and signs of segments through a triangle fan, coincident hits merged."""
+    hit, points, signs = _segment_triangle_crossings(starts, ends, triangles)
+    found, found_signs = points[hit], signs[hit]
+    # One crossing through an apex, a spoke or a segment end is hit several times: merge coincident hits.
+    extent = float(np.ptp(np.concatenate([starts, ends, triangles.reshape(-1, 3)]), axis=0).max())
+    kept: list[int] = []
+    for index in range(found.shape[0]):
+        if all(np.linalg.norm(found[index] - found[other]) > 1e-7 * extent for other in kept):
+            kept.append(index)
+    return found[kept], found_signs[kept]
 
 
 def _plane_basis(normal: NDArray) -> NDArray[np.float64]:
@@ -347,29 +372,57 @@ def secure_single(
     )
 
 
-def _hook_crossings(chain: NDArray, loop_array: NDArray) -> NDArray[np.float64]:
-    points, _ = surface_crossings(chain, loop_array)
-    return points
+Arc = tuple[float, float]  # (start angle, width) in radians, width in [0, pi]
 
 
-def _arc(center: NDArray, start: NDArray, end: NDArray) -> tuple[float, float]:
-    """Directions from a 2-D point to a segment, as an arc (start angle, positive width < 2 pi)."""
-    first = np.arctan2(*(start - center)[::-1])
-    second = np.arctan2(*(end - center)[::-1])
+def _direction_arc(point: NDArray, start: NDArray, end: NDArray) -> Arc:
+    """Directions from a 2-D point toward the points of segment start-end, as an arc."""
+    first = float(np.arctan2(start[1] - point[1], start[0] - point[0]))
+    second = float(np.arctan2(end[1] - point[1], end[0] - point[0]))
     width = (second - first) % (2.0 * np.pi)
     if width > np.pi:
         first, width = second, 2.0 * np.pi - width
-    return float(first), float(width)
+    return first, width
 
 
-def _arcs_overlap(first: tuple[float, float], second: tuple[float, float], tolerance: float = 1e-9) -> bool:
-    """True when two arcs of the circle share more than ``tolerance`` radians."""
-    (start_a, width_a), (start_b, width_b) = first, second
+def _intersect_arcs(first: Arc | None, second: Arc | None) -> Arc | None:
+    """Common part of two arcs of width <= pi (one arc or None)."""
+    if first is None or second is None:
+        return None
+    start_a, width_a = first
+    start_b, width_b = second
     offset = (start_b - start_a) % (2.0 * np.pi)
-    overlap_forward = min(width_a - offset, width_b) if offset < width_a else 0.0
-    back = (start_a - start_b) % (2.0 * np.pi)
-    overlap_backward = min(width_b - back, width_a) if back < width_b else 0.0
-    return max(overlap_forward, overlap_backward) > tolerance
+    low, high = offset, offset + width_b
+    if high > 2.0 * np.pi:  # b wraps past a's start: use its part in [0, 2 pi)
+        low, high = 0.0, high - 2.0 * np.pi
+        if offset < width_a:  # cannot happen for widths <= pi, kept for safety
+            low, high = offset, 2.0 * np.pi
+    low, high = max(low, 0.0), min(high, width_a)
+    if high < low:
+        return None
+    return start_a + low, high - low
+
+
+def _common_escape_direction(first: Manipulator, second: Manipulator, loop_array: NDArray) -> bool:
+    """Step 7: can one translation in the common plane take the loop out of both hooks' openings?"""
+    try:
+        _, normal, _ = fit_plane(np.concatenate([first.vertices, second.vertices]))
+    except ValueError:
+        return False  # collinear manipulators: no plane to judge in
+    basis = _plane_basis(normal)
+    cones: list[Arc | None] = []
+    for manipulator in (first, second):
+        # Where the loop passes through this agent's own virtually closed hook, seen in the plane.
+        points = surface_crossings(manipulator.vertices, loop_array)[0] @ basis.T
+        if points.shape[0] == 0:
+            return False
+        flat_hook = manipulator.vertices @ basis.T
+        cone: Arc | None = _direction_arc(points[0], flat_hook[-1], flat_hook[0])
+        for point in points[1:]:
+            cone = _intersect_arcs(cone, _direction_arc(point, flat_hook[-1], flat_hook[0]))
+        cones.append(cone)
+    shared = _intersect_arcs(cones[0], cones[1])
+    return shared is not None and shared[1] > 1e-9
 
 
 def secure_pair(
@@ -389,8 +442,8 @@ def secure_pair(
         second: Manipulator of agent two, same frame.
         loop: Closed loop ((k, 3) or ``.vertices``).
         r_int_scale: ``r_int`` = scale x largest loop vertex distance (0.5: radius; 1.0: literal seed).
-        min_clearance: Below this distance (m) between loop and any manipulator or virtual link the
-            result is "not secure".
+        min_clearance: Below this distance (m) between the loop and a manipulator (or its virtual
+            closing segment) the result is "not secure".
         check_escape_directions: Also reject pairs whose hooks share an escape direction (step 7).
         agents: Indices reported in the result (used by :func:`secure_entanglement`).
 
@@ -438,44 +491,29 @@ def secure_pair(
         )
     polygon, _ = virtual_manipulator(first.vertices, second.vertices)
     common = dict(agents=agents, r_int=r_int, preliminary_distance=preliminary, virtual_manipulator=polygon)
-    link_distance = clearance(polygon, loop_array, closed_a=True, closed_b=True)
-    if link_distance <= min_clearance:
-        return SecureEntanglement(
-            False, f"a virtual link touches the loop (clearance {link_distance:.3g} m)", **common
-        )
     signed_value = int(np.rint(gli(polygon, loop_array, closed_a=True, closed_b=True)))
-    points, _ = surface_crossings(polygon, loop_array)
-    traversals = int(points.shape[0])
+    # Step 5, hook by hook: a hook faces inward when its own virtual closing segment (tip -> base),
+    # rather than its arm, passes through the loop's effective traversable area; then the loop runs
+    # through the area enclosed by the virtually closed manipulator.
+    loop_area = loop_geometry(loop_array).triangles
+    inward = [
+        int(_merged_crossings(m.vertices[-1:], m.vertices[:1], loop_area)[0].shape[0])
+        for m in (first, second)
+    ]
+    traversals = int(sum(inward))
     common.update(linking=signed_value, traversals=traversals)
     if traversals:
+        facing = " and ".join(f"agent {index}" for index, count in zip(agents, inward, strict=True) if count)
         return SecureEntanglement(
             False,
             f"the loop traverses the virtually closed manipulator ({traversals} crossings, signed GLI {signed_value}): "
-            "a hook faces inward",
+            f"{facing} hooks from outside the loop (faces inward)",
             **common,
         )
-    if check_escape_directions:
-        try:
-            _, normal, _ = fit_plane(np.concatenate([first.vertices, second.vertices]))
-        except ValueError:
-            normal = None
-        if normal is not None:
-            basis = _plane_basis(normal)
-            arcs = []
-            for manipulator in (first, second):
-                crossings = _hook_crossings(manipulator.vertices, loop_array)
-                if crossings.shape[0] != 1:
-                    arcs = []
-                    break
-                flat_point = crossings[0] @ basis.T
-                base, tip = manipulator.vertices[0] @ basis.T, manipulator.vertices[-1] @ basis.T
-                arcs.append(_arc(flat_point, tip, base))
-            if len(arcs) == 2 and _arcs_overlap(arcs[0], arcs[1]):
-                return SecureEntanglement(
-                    False,
-                    "both hooks open toward a common direction: the loop slides off both at once",
-                    **common,
-                )
+    if check_escape_directions and _common_escape_direction(first, second, loop_array):
+        return SecureEntanglement(
+            False, "both hooks open toward a common direction: the loop slides off both at once", **common
+        )
     return SecureEntanglement(
         True,
         f"preliminarily hooked (internal-external distance {preliminary:.3g} m > r_int {r_int:.3g} m) and the loop "

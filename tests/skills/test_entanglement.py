@@ -196,3 +196,41 @@ def test_interior_radius_and_validation():
         Manipulator(np.zeros((1, 3)))
     with pytest.raises(ValueError, match="loop"):
         secure_pair(Manipulator(HOOK_OUT_LEFT), Manipulator(HOOK_IN_LEFT), np.zeros((2, 3)))
+
+
+def test_basket_carry_verdicts_survive_pose_perturbations():
+    # Basket pose +-3 cm / +-15 degrees, loop noise 1 mm, arm vertices noise 5 mm (design §8 ranges).
+    rng = np.random.default_rng(12)
+    decided = {"opposite": 0, "same": 0}
+    for _ in range(30):
+        angle = np.radians(rng.uniform(-15, 15))
+        rotation = np.array(
+            [[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]]
+        )
+        shift = np.array([*rng.uniform(-0.03, 0.03, 2), 0.0])
+        loop = BASKET @ rotation.T + shift + rng.normal(scale=0.001, size=BASKET.shape)
+        left = nao_forearm_chain(-1, -1) + rng.normal(scale=0.005, size=(3, 3))
+        for case, direction in (("opposite", +1), ("same", -1)):
+            right = nao_forearm_chain(+1, direction) + rng.normal(scale=0.005, size=(3, 3))
+            if virtual_linking(left, loop).number == 0 or virtual_linking(right, loop).number == 0:
+                continue  # the perturbation moved a forearm out from under the handle
+            result = secure_pair(Manipulator(left), Manipulator(right), loop)
+            assert result.secure == (case == "opposite"), result.reason
+            decided[case] += 1
+    assert decided["opposite"] >= 10 and decided["same"] >= 10
+
+
+class _LoopLike:
+    """Stands in for skills.topology.loops.Loop: anything with .vertices."""
+
+    def __init__(self, vertices):
+        self.vertices = vertices
+
+
+def test_loop_objects_with_vertices_are_accepted_and_line_18_value_is_reported():
+    left = Manipulator(nao_forearm_chain(-1, -1))
+    right = Manipulator(nao_forearm_chain(+1, +1))
+    result = secure_pair(left, right, _LoopLike(BASKET))
+    assert result.secure
+    assert result.linking == 0  # the seed's GLI(v_manip, loop) == 0 agrees here
+    assert result.virtual_manipulator.shape == (6, 3)
