@@ -95,8 +95,8 @@ REFERENCE_HOOK_LEFT_ARM = {
 class BasketCarryScene(Scene):
     """Two humanoids carry a basket by its handle (design §7, §8).
 
-    The robots start at observing poses (facing the basket along its handle axis, about 0.7 m off)
-    computed from the nominal basket pose, so their initial placement reveals nothing of the per-seed
+    The robots start at observing poses (0.7 m from the basket, 40° off the handle axis to opposite
+    sides, facing it) computed from the nominal basket pose, so their initial placement reveals nothing of the per-seed
     perturbation. ``reference_grasp_poses()`` gives the prototype's carrying poses for tests only.
     """
 
@@ -107,6 +107,9 @@ class BasketCarryScene(Scene):
         "position_noise": OptionSpec(float, 0.03, "per-seed basket offset, uniform +- (m)"),
         "yaw_noise_deg": OptionSpec(float, 15.0, "per-seed basket rotation, uniform +- (deg)"),
         "depth_noise_std": OptionSpec(float, 0.001, "depth noise sigma of robot cameras (m)"),
+        "observe_angle_deg": OptionSpec(
+            float, 40.0, "default robots' bearing from the handle axis, to opposite sides (deg)"
+        ),
         "observe_distance": OptionSpec(
             float, 0.70, "default robot distance from the basket along the handle (m)"
         ),
@@ -151,14 +154,15 @@ class BasketCarryScene(Scene):
     def default_base(self, agent: str, index: int, model: str) -> list[float]:
         if index > 1:
             return super().default_base(agent, index, model)
-        side = -1.0 if index == 0 else 1.0
+        # Robot 0 looks from the -x end, robot 1 from the +x end, each turned ``observe_angle_deg`` off
+        # the handle axis (to opposite sides) so its camera sees the handle's hole, not its edge.
+        angle = np.radians(self.options["observe_angle_deg"])
+        bearing = np.pi + angle if index == 0 else angle
+        distance = self.options["observe_distance"]
         x, y, yaw = self._basket_frame_pose(
-            side * self.options["observe_distance"],
-            side * self.SIDEWAYS_OFFSET,
-            0.0 if index == 0 else np.pi,
-            nominal=True,
+            distance * np.cos(bearing), distance * np.sin(bearing), bearing + np.pi, nominal=True
         )
-        return [x, y, 0.0, float(np.degrees(yaw))]
+        return [x, y, 0.0, float(np.degrees(np.arctan2(np.sin(yaw), np.cos(yaw))))]
 
     def reference_grasp_poses(self) -> list[np.ndarray]:
         """Prototype carry poses ``[x, y, yaw]`` (m, m, rad) for robots 0 and 1 — ground truth, tests only.

@@ -109,8 +109,15 @@ def test_basket_pose_is_perturbed_per_seed_within_bounds_and_robots_start_at_obs
             poses.append((transform[0, 3], transform[1, 3], yaw))
             first = world.add_robot("a", {"model": "nao"})
             second = world.add_robot("b", {"model": "nao"})
-            assert first.base_pose() == pytest.approx([-0.70, -0.064, 0.0], abs=1e-6)
-            assert second.base_pose() == pytest.approx([0.70, 0.064, np.pi], abs=1e-6)
+            bearing = np.radians(40.0)  # from the nominal basket pose (origin, yaw 0): no ground truth leaks
+            expected_first = [-0.7 * np.cos(bearing), -0.7 * np.sin(bearing), bearing]
+            expected_second = [0.7 * np.cos(bearing), 0.7 * np.sin(bearing), bearing - np.pi]
+            assert first.base_pose() == pytest.approx(expected_first, abs=1e-6)
+            assert second.base_pose() == pytest.approx(expected_second, abs=1e-6)
+            if seed == 0:
+                for robot in (first, second):
+                    frame = robot.camera("top").capture()
+                    assert np.count_nonzero(frame.body_ids == world.body("basket")) > 3000
     poses = np.array(poses)
     assert np.all(np.abs(poses[:, :2]) <= 0.03) and np.all(np.abs(poses[:, 2]) <= 15.0)
     assert np.ptp(poses[:, 2]) > 5.0  # really perturbed

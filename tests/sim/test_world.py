@@ -53,6 +53,7 @@ def test_two_worlds_in_one_process_do_not_interfere():
         second.ready()
         arm.set_joint_position_targets({"panda_joint1": 0.8, "panda_joint2": 0.3})
         arm.close_gripper()
+        start_x = nao.base_target[0]
         nao.set_base_velocity(0.2, 0.0, 0.0)
         for _ in range(60):  # interleave the two worlds step by step
             first.step()
@@ -67,8 +68,8 @@ def test_two_worlds_in_one_process_do_not_interfere():
             ]
         )
         assert second.step_count == 60
-        assert np.isclose(nao.base_target[0], -0.7 + 0.2 * 0.25, atol=1e-9)
-        assert np.isclose(nao.base_pose()[0], -0.7 + 0.2 * 0.25, atol=5e-3)
+        assert np.isclose(nao.base_target[0], start_x + 0.2 * 0.25, atol=1e-9)
+        assert np.isclose(nao.base_pose()[0], start_x + 0.2 * 0.25, atol=5e-3)
         with pytest.raises(ValueError):
             second.body("banana")
     np.testing.assert_array_equal(alone, interleaved)
