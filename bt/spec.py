@@ -554,10 +554,14 @@ class Loader:
             else:
                 name = name_y.value
         label = name or tag
-        if control is not None and control.tag == "Sync" and name is None and "barrier" in attrs:
-            label = f"Sync[{attrs['barrier'].value}]"
-        if control is not None and control.kind == "subtree" and name is None and "id" in attrs:
-            label = str(attrs["id"].value)
+        plain_names = (str, int, float)  # a malformed barrier or id is reported by the parameter check
+        barrier_y, id_y = attrs.get("barrier"), attrs.get("id")
+        if control is not None and control.tag == "Sync" and name is None and barrier_y is not None:
+            if isinstance(barrier_y.value, plain_names):
+                label = f"Sync[{barrier_y.value}]"
+        if control is not None and control.kind == "subtree" and name is None and id_y is not None:
+            if isinstance(id_y.value, plain_names):
+                label = str(id_y.value)
         siblings[label] += 1
         if siblings[label] > 1:
             label = f"{label}#{siblings[label]}"

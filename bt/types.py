@@ -101,6 +101,8 @@ def convert(value: Any, tp: Any) -> Any:
             return int(value)
         raise ConversionError(f"expected int, got {_describe(value)}")
     if tp is float:
+        if isinstance(value, float) and value != value:
+            raise ConversionError("expected float, got .nan (not a number)")
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return float(value)
         raise ConversionError(f"expected float, got {_describe(value)}")
