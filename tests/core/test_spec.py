@@ -84,6 +84,8 @@ def test_literal_array_and_the_refusals():
         (2.5, int),
         ("1.0", float),
         ([1], tuple[float, float]),
+        (float("nan"), float),
+        ([1.0, float("nan")], list[float]),
     ]:
         with pytest.raises(ConversionError):
             convert(value, tp)
