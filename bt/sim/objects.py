@@ -13,9 +13,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pybullet as p
 import pybullet_data
-from scipy.spatial.transform import Rotation
 
-from bt.sim.transforms import pose_to_matrix, yaw_quaternion
+from bt.sim.transforms import pose_to_matrix, quaternion_to_matrix, yaw_quaternion
 
 if TYPE_CHECKING:
     from bt.sim.world import World
@@ -48,7 +47,7 @@ class _Part:
             height = length + 2.0 * radius  # a cylinder of the capsule's full length: close enough
             transverse = mass * (3.0 * radius**2 + height**2) / 12.0
             local = np.diag([transverse, transverse, 0.5 * mass * radius**2])
-        rotation = Rotation.from_quat(self.orientation).as_matrix()
+        rotation = quaternion_to_matrix(self.orientation)
         return rotation @ local @ rotation.T
 
 
@@ -67,6 +66,8 @@ def _mass_properties(parts: list[_Part], mass: float) -> tuple[np.ndarray, np.nd
     principal, axes = np.linalg.eigh(inertia)
     if np.linalg.det(axes) < 0:
         axes[:, 0] *= -1.0
+    from scipy.spatial.transform import Rotation  # lazy: keeps `import bt.sim` cheap
+
     return com, Rotation.from_matrix(axes).as_quat(), principal
 
 
@@ -122,6 +123,8 @@ def _capsule_between(start: np.ndarray, end: np.ndarray, radius: float) -> _Part
     """A capsule whose axis runs from ``start`` to ``end`` (cylinder part = their distance)."""
     axis = end - start
     length = float(np.linalg.norm(axis))
+    from scipy.spatial.transform import Rotation
+
     rotation, _ = Rotation.align_vectors([axis / length], [[0.0, 0.0, 1.0]])
     return _Part("capsule", (radius, length), tuple((start + end) / 2.0), tuple(rotation.as_quat()))
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 
 def quaternion_to_matrix(quaternion_xyzw) -> np.ndarray:
@@ -28,6 +27,8 @@ def pose_to_matrix(position, quaternion_xyzw) -> np.ndarray:
 
 def matrix_to_pose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Split a 4x4 homogeneous matrix into a position (m) and an x-y-z-w quaternion."""
+    from scipy.spatial.transform import Rotation  # lazy: keeps `import bt.sim` cheap for validation
+
     return np.array(matrix[:3, 3], dtype=float), Rotation.from_matrix(matrix[:3, :3]).as_quat()
 
 
