@@ -12,6 +12,8 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
+from bt.sim.transforms import pose_to_matrix
+
 if TYPE_CHECKING:
     from bt.sim.camera import Camera
     from bt.sim.recording import Recorder
@@ -19,6 +21,23 @@ if TYPE_CHECKING:
     from bt.sim.scenes import Scene
 
 RENDERERS = ("tiny", "egl")
+
+
+@dataclass(frozen=True)
+class StaticBox:
+    """A box of the static scene geometry.
+
+    Attributes:
+        body: Name of the body it belongs to.
+        centre_world: (3,) box centre (m).
+        half_extents: (3,) half side lengths (m) along the box axes.
+        rotation_box_to_world: (3, 3) rotation of the box axes in the world.
+    """
+
+    body: str
+    centre_world: np.ndarray
+    half_extents: np.ndarray
+    rotation_box_to_world: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -273,6 +292,25 @@ class World:
             self._resolve(body_a), self._resolve(body_b), max_distance, physicsClientId=self.client
         )
         return min((float(c[8]) for c in points), default=float("inf"))
+
+    def static_boxes(self, exclude: tuple[str, ...] = ("plane",)) -> list[StaticBox]:
+        """Box collision shapes of the named static (mass 0) bodies: the workcell a planner may know.
+
+        Moving obstacles (the kinematic spheres) are spheres, not boxes, and are never listed: they
+        must be perceived. Bodies named in ``exclude`` are skipped.
+        """
+        boxes: list[StaticBox] = []
+        for name, body in self._bodies.items():
+            if name in exclude or p.getDynamicsInfo(body, -1, physicsClientId=self.client)[0] != 0.0:
+                continue
+            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            transform_com_to_world = pose_to_matrix(position, orientation)
+            for shape in p.getCollisionShapeData(body, -1, physicsClientId=self.client):
+                if shape[2] != p.GEOM_BOX:
+                    continue
+                transform = transform_com_to_world @ pose_to_matrix(shape[5], shape[6])
+                boxes.append(StaticBox(name, transform[:3, 3], np.array(shape[3]) / 2.0, transform[:3, :3]))
+        return boxes
 
     # ---------------------------------------------------------------- cameras
     def add_camera(self, name: str, camera: Camera) -> Camera:

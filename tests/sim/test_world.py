@@ -95,6 +95,20 @@ def test_contacts_and_bodies_by_name():
         assert {"plane", "table", "tray", "banana", "wall"} <= set(world.bodies)
 
 
+def test_static_boxes_describe_the_workcell_but_not_the_moving_spheres():
+    with World(scene="pick_and_place", seed=0) as world:
+        boxes = world.static_boxes()
+        assert {b.body for b in boxes} == {"table", "tray", "wall"}
+        (table,) = [b for b in boxes if b.body == "table"]
+        np.testing.assert_allclose(table.centre_world, [0.55, -0.30, 0.05], atol=1e-9)
+        np.testing.assert_allclose(table.half_extents, [0.15, 0.15, 0.05], atol=1e-9)
+        tray_floor = min((b for b in boxes if b.body == "tray"), key=lambda b: b.centre_world[2])
+        np.testing.assert_allclose(tray_floor.half_extents, [0.18, 0.18, 0.006], atol=1e-9)  # scaled 0.6
+        # A ray down onto the table top hits at the box's top face.
+        hit = p.rayTest([0.55, -0.2, 1.0], [0.55, -0.2, -1.0], physicsClientId=world.client)[0]
+        assert hit[0] == world.body("table") and hit[3][2] == pytest.approx(0.10, abs=1e-6)
+
+
 def test_bad_arguments_raise_clear_value_errors():
     with pytest.raises(ValueError, match="unknown scene"):
         World(scene="nope", seed=0)
