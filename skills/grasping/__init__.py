@@ -1,0 +1,1 @@
+"""Grasp synthesis on point clouds: normals, antipodal pair sampling, gripper clearance, scoring."""
