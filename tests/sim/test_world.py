@@ -104,8 +104,8 @@ def test_static_boxes_describe_the_workcell_but_not_the_moving_spheres():
         np.testing.assert_allclose(table.half_extents, [0.15, 0.15, 0.05], atol=1e-9)
         tray_floor = min((b for b in boxes if b.body == "tray"), key=lambda b: b.centre_world[2])
         np.testing.assert_allclose(tray_floor.half_extents, [0.18, 0.18, 0.006], atol=1e-9)  # scaled 0.6
-        # A ray down onto the table top hits at the box's top face.
-        hit = p.rayTest([0.55, -0.2, 1.0], [0.55, -0.2, -1.0], physicsClientId=world.client)[0]
+        # A ray down onto a corner of the table top (away from the banana) hits the top face.
+        hit = p.rayTest([0.42, -0.43, 1.0], [0.42, -0.43, -1.0], physicsClientId=world.client)[0]
         assert hit[0] == world.body("table") and hit[3][2] == pytest.approx(0.10, abs=1e-6)
 
 
