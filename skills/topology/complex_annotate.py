@@ -131,6 +131,8 @@ def annotate(
     tri_edges: np.ndarray,
     tri_sides: np.ndarray,
     n_regions: int,
+    *,
+    collapse: bool = True,
 ) -> Annotation:
     """Annotate the edges of a 2-complex embedded in the 3-sphere.
 
@@ -141,6 +143,8 @@ def annotate(
         tri_edges: (T, 3) edge ids of the complex's triangles.
         tri_sides: (T, 2) labels of the complement regions on either side of each triangle.
         n_regions: number of complement regions.
+        collapse: run step 2; False sends every unpunctured triangle to the dense reduction of step 3
+            (slow; exists to test that path, which real clouds rarely reach).
 
     Returns:
         The annotation.
@@ -159,7 +163,7 @@ def annotate(
 
     removed_edge = np.zeros(n_edges, dtype=bool)
     rounds: list[tuple[np.ndarray, np.ndarray]] = []
-    frontier = np.flatnonzero(degree == 1)
+    frontier = np.flatnonzero(degree == 1) if collapse else np.zeros(0, dtype=np.int64)
     while len(frontier):
         positions, owner = _csr_segments(ptr, frontier)
         tris = incidence[positions]

@@ -56,19 +56,19 @@ def shortest_path_trees(graph: csr_matrix, sources: np.ndarray) -> SourceTrees:
     return SourceTrees(sources=np.asarray(sources), dist=np.atleast_2d(dist), pred=np.atleast_2d(pred))
 
 
-def _tree_path_classes(pred: np.ndarray, source: int, parent_edge: np.ndarray, annotation: np.ndarray):
-    """XOR of edge annotations from every vertex up to the root (pointer doubling)."""
+def _tree_path_classes(pred: np.ndarray, source: int, parent_edge: np.ndarray, words: list[np.ndarray]):
+    """Per word, the XOR of edge annotations from every vertex up to the root (pointer doubling)."""
     n = pred.shape[0]
     reachable = pred >= 0
     parent = np.where(reachable, pred, np.arange(n))
     parent[source] = source
-    acc = np.zeros((n, annotation.shape[1]), dtype=np.uint64)
-    acc[reachable] = annotation[parent_edge[reachable]]
+    acc = [np.where(reachable, w[parent_edge], np.uint64(0)) for w in words]
     while True:
         grand = parent[parent]
         if np.array_equal(grand, parent):
             return acc
-        acc ^= acc[parent]
+        for a in acc:
+            a ^= a[parent]
         parent = grand
 
 
@@ -95,36 +95,59 @@ def per_source_bases(
         Candidates of all per-source greedy bases.
     """
     out: list[Candidate] = []
-    u, v = edges[:, 0], edges[:, 1]
+    words = [np.ascontiguousarray(annotation[:, w]) for w in range(annotation.shape[1])]
     for row, source in enumerate(trees.sources):
-        dist, pred = trees.dist[row], trees.pred[row]
-        reachable = pred >= 0
-        parent_edge = np.zeros(len(pred), dtype=np.int64)
-        kids = np.flatnonzero(reachable)
-        parent_edge[kids] = edge_id(pred[kids], kids)
-        path_cls = _tree_path_classes(pred, int(source), parent_edge, annotation)
-        usable = np.isfinite(dist[u]) & np.isfinite(dist[v]) & (pred[v] != u) & (pred[u] != v)
-        ids = np.flatnonzero(usable)
-        cls = path_cls[u[ids]] ^ path_cls[v[ids]] ^ annotation[ids]
-        nonzero = np.any(cls[:, :independence_words] != 0, axis=1)
-        ids, cls = ids[nonzero], cls[nonzero]
-        if len(ids) == 0:
-            continue
-        length = dist[u[ids]] + dist[v[ids]] + lengths[ids]
-        order = np.argsort(length, kind="stable")
-        ids, cls, length = ids[order], cls[order], length[order]
-        key = (
-            np.ascontiguousarray(cls[:, :independence_words])
-            .view(np.dtype((np.void, 8 * independence_words)))
-            .ravel()
+        out.extend(
+            _source_basis(
+                int(source),
+                trees.dist[row],
+                trees.pred[row],
+                edges,
+                lengths,
+                words,
+                edge_id,
+                independence_words,
+            )
         )
-        _, first = np.unique(key, return_index=True)
-        first.sort()
-        chosen = greedy_basis([cls[i, :independence_words] for i in first])
-        for k in chosen:
-            i = first[k]
-            out.append(Candidate(source=int(source), edge=int(ids[i]), length=float(length[i]), cls=cls[i]))
     return out
+
+
+def _source_basis(source, dist, pred, edges, lengths, words, edge_id, independence_words) -> list[Candidate]:
+    """Greedy basis of one source's candidates (see :func:`per_source_bases`); ``words`` per-word columns."""
+    u, v = edges[:, 0], edges[:, 1]
+    parent_edge = np.zeros(len(pred), dtype=np.int64)
+    kids = np.flatnonzero(pred >= 0)
+    parent_edge[kids] = edge_id(pred[kids], kids)
+    path_cls = _tree_path_classes(pred, source, parent_edge, words)
+    pu, pv = pred[u], pred[v]
+    reach = pred >= 0
+    reach[source] = True
+    ids = np.flatnonzero(reach[u] & reach[v] & (pv != u) & (pu != v))
+    uu, vv = u[ids], v[ids]
+    cls_words = [pc[uu] ^ pc[vv] ^ w[ids] for pc, w in zip(path_cls, words, strict=True)]
+    nonzero = np.zeros(len(ids), dtype=bool)
+    for w in cls_words[:independence_words]:
+        nonzero |= w != 0
+    keep = np.flatnonzero(nonzero)
+    if len(keep) == 0:
+        return []
+    ids, uu, vv = ids[keep], uu[keep], vv[keep]
+    cls = np.stack([w[keep] for w in cls_words], axis=1)
+    length = dist[uu] + dist[vv] + lengths[ids]
+    order = np.argsort(length, kind="stable")
+    ids, cls, length = ids[order], cls[order], length[order]
+    key = (
+        np.ascontiguousarray(cls[:, :independence_words])
+        .view(np.dtype((np.void, 8 * independence_words)))
+        .ravel()
+    )
+    _, first = np.unique(key, return_index=True)
+    first.sort()
+    chosen = greedy_basis([cls[i, :independence_words] for i in first])
+    return [
+        Candidate(source=source, edge=int(ids[first[k]]), length=float(length[first[k]]), cls=cls[first[k]])
+        for k in chosen
+    ]
 
 
 def class_to_int(cls: np.ndarray) -> int:
