@@ -1,4 +1,4 @@
-"""Tree files as BehaviorTree.CPP-style XML.
+"""Tree files as BehaviorTree.CPP-style XML, and back.
 
 A tree file maps onto BT.CPP's XML one to one: a tag is an element, its ports and parameters are
 attributes, ``{key}`` stays ``{key}``, every entry of ``trees:`` (and of the included files) becomes a
@@ -6,6 +6,9 @@ attributes, ``{key}`` stays ``{key}``, every entry of ``trees:`` (and of the inc
 ``<SubTree ID="X" name="X" inner="value"/>`` (the name is the SubTree's blackboard scope in both loaders). The result builds with
 ``py_trees.parsers.behaviour_tree_xml.parse_behaviour_tree_xml`` when every tag in it is a leaf or a node
 that parser knows (Sequence, Selector/Fallback, Parallel, py_trees' decorators, SubTree).
+
+:func:`xml_to_tree_yaml` goes the other way: it reads such a document into a tree library (YAML text), turning
+attribute strings into typed literals by the declared type of each port or parameter.
 
 Differences that remain, by construction of the two loaders:
 
@@ -27,9 +30,12 @@ import xml.etree.ElementTree as ET
 from collections import Counter
 from typing import Any
 
+import yaml
+
+from bt.catalog import CONTROL, Reference
 from bt.registry import Registry
 from bt.spec import Loader, Scenario
-from bt.yamlsrc import Y, load_file
+from bt.yamlsrc import Y, load_file, load_text
 
 _LIBRARY_KEYS = {"include", "trees", "main"}
 
@@ -118,6 +124,10 @@ def _element(y: Y, siblings: Counter) -> ET.Element:
                 attrs[inner] = _attribute(bound)
         elif value.value is not None:
             attrs[key] = _attribute(value)
+        elif tag not in CONTROL:  # a control parameter's null is its default; a port's null has no XML form
+            raise ValueError(
+                f"{value.loc}: null cannot be written as an XML attribute (use a {{key}} reference)"
+            )
     element = ET.Element(tag, attrs)
     counter: Counter = Counter()
     for child in children:
@@ -137,3 +147,141 @@ def _text(value: Any, y: Y) -> str:
     if isinstance(value, list) and all(not isinstance(v, (list, dict)) for v in value):
         return ";".join(_text(v, y) for v in value)
     raise ValueError(f"{y.loc}: {value!r} cannot be written as an XML attribute (use a {{key}} reference)")
+
+
+def xml_to_tree_yaml(xml_text: str, registry: Registry) -> str:
+    """Read a BT.CPP XML document into a tree library (``main`` + ``trees``), as YAML text.
+
+    Attribute strings become literals of each port's or parameter's declared type (``"0.5"`` -> 0.5,
+    ``"true"`` -> true, ``"1.0;2.0"`` -> [1.0, 2.0]); ``{key}`` references stay as written. A SubTree's
+    attributes besides ``ID`` and ``name`` become its ``remap``; its literal values are read as YAML scalars
+    (the loader converts them to the inner ports' types).
+
+    Args:
+        xml_text: The XML document.
+        registry: The leaves the document may use (their port types).
+
+    Returns:
+        YAML text of a tree library; validate it with :class:`bt.spec.Loader`.
+
+    Raises:
+        ValueError: On an unknown element, an attribute that is no port or parameter, a value that does not
+            fit its type, or ``<Include>``/``<Import>`` (convert each file on its own).
+    """
+    root = ET.fromstring(xml_text)
+    trees: dict[str, Any] = {}
+    for child in root:
+        if child.tag in ("Include", "Import"):
+            raise ValueError(f"<{child.tag}> is not supported: convert each XML file on its own")
+        if child.tag == "BehaviorTree":
+            nodes = list(child)
+            if len(nodes) != 1:
+                raise ValueError(f"<BehaviorTree ID={child.get('ID')!r}> must hold exactly one root node")
+            trees[child.attrib["ID"]] = _node_from_xml(nodes[0], registry)
+    if not trees:
+        raise ValueError("the document has no <BehaviorTree>")
+    library: dict[str, Any] = {}
+    if root.get("main_tree_to_execute"):
+        library["main"] = root.get("main_tree_to_execute")
+    library["trees"] = trees
+    return yaml.safe_dump(library, sort_keys=False, default_flow_style=None, width=110)
+
+
+def _node_from_xml(element: ET.Element, registry: Registry) -> Any:
+    tag = element.tag
+    attrs = dict(element.attrib)
+    body: dict[str, Any] = {}
+    if "name" in attrs:
+        body["name"] = attrs.pop("name")
+    children = [_node_from_xml(child, registry) for child in element]
+    if tag == "SubTree":
+        body["id"] = attrs.pop("ID")
+        if body.get("name") == body["id"]:
+            del body["name"]
+        if attrs:
+            body["remap"] = {key: _scalar_or_list(value) for key, value in attrs.items()}
+        return {tag: body}
+    control = CONTROL.get(tag)
+    if control is not None:
+        for key, value in attrs.items():
+            if key not in control.params:
+                raise ValueError(f"<{tag}>: unknown parameter '{key}'")
+            body[key] = _typed(value, control.params[key].type, f"<{tag} {key}>")
+        if control.kind == "composite":
+            body["children"] = children
+        elif len(children) != 1:
+            raise ValueError(f"<{tag}>: a decorator takes exactly one child, got {len(children)}")
+        else:
+            body["child"] = children[0]
+        return {tag: body}
+    if tag not in registry:
+        raise ValueError(f"unknown element <{tag}>")
+    if children:
+        raise ValueError(f"<{tag}> is a leaf and takes no children")
+    leaf = registry[tag]
+    inputs, outputs = leaf.inputs, leaf.outputs
+    for key, value in attrs.items():
+        if key in outputs:
+            body[key] = value
+        elif key in inputs:
+            body[key] = _typed(value, inputs[key].data_type, f"<{tag} {key}>")
+        else:
+            raise ValueError(f"<{tag}>: unknown port '{key}'")
+    return {tag: body} if body else tag
+
+
+def _is_reference(text: str) -> bool:
+    return text.startswith("{") and text.endswith("}")
+
+
+def _scalar(text: str) -> Any:
+    """A YAML 1.2 scalar read of an attribute (``"0.25"`` -> 0.25, ``"true"`` -> True, else the text)."""
+    value = load_text(text, "<xml attribute>").plain() if text.strip() else text
+    return value if isinstance(value, (bool, int, float, str)) or value is None else text
+
+
+def _scalar_or_list(text: str) -> Any:
+    if _is_reference(text):
+        return text
+    if ";" in text:
+        return [_scalar(part.strip()) for part in text.split(";")]
+    return _scalar(text)
+
+
+def _typed(text: str, tp: Any, what: str) -> Any:
+    """An attribute string as a literal of the declared type (references stay strings)."""
+    import enum
+    import typing
+    from types import UnionType
+
+    if _is_reference(text) or tp is Reference:
+        return text
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if type(None) in typing.get_args(tp) and text.strip().lower() in ("", "null", "none"):
+            return None
+        for arg in args:
+            try:
+                return _typed(text, arg, what)
+            except ValueError:
+                continue
+        raise ValueError(f"{what}: '{text}' fits none of {tp}")
+    if tp is str or (isinstance(tp, type) and issubclass(tp, enum.Enum)):
+        return text
+    if tp is bool:
+        if text not in ("true", "false"):
+            raise ValueError(f"{what}: expected true or false, got '{text}'")
+        return text == "true"
+    if tp in (int, float):
+        try:
+            return tp(text)
+        except ValueError:
+            raise ValueError(f"{what}: expected {tp.__name__}, got '{text}'") from None
+    if tp is list or origin in (list, tuple):
+        args = [a for a in typing.get_args(tp) if a is not Ellipsis]
+        parts = [p.strip() for p in text.split(";")] if text.strip() else []
+        if len(args) > 1:
+            return [_typed(p, a, what) for p, a in zip(parts, args, strict=False)] + parts[len(args) :]
+        return [_typed(p, args[0], what) if args else _scalar(p) for p in parts]
+    return _scalar(text)

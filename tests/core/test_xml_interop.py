@@ -3,6 +3,7 @@ YAML tree file converted with bt.xmlconv behaves like the YAML itself."""
 
 from __future__ import annotations
 
+import re
 import textwrap
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -16,8 +17,8 @@ from behaviours.generic import Comparison, LogLevel, Wait
 from bt.clock import SimClock
 from bt.registry import default_registry
 from bt.runner import Runner
-from bt.spec import Loader
-from bt.xmlconv import tree_file_to_xml
+from bt.spec import Loader, NodeSpec
+from bt.xmlconv import tree_file_to_xml, xml_to_tree_yaml
 
 TICK_HZ = 20.0
 
@@ -138,6 +139,7 @@ LIBRARY = {
 
 def write(tmp_path: Path, files: dict[str, str]) -> None:
     for name, text in files.items():
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(textwrap.dedent(text).lstrip())
 
 
@@ -217,3 +219,53 @@ def test_xml_conversion_refuses_what_xml_cannot_hold(tmp_path):
         tree_file_to_xml(str(tmp_path / "s.yaml"), default_registry())
     with pytest.raises(ValueError, match="cannot be written as an XML attribute"):
         tree_file_to_xml(str(tmp_path / "nested.yaml"), default_registry())
+
+
+def _shape(root: NodeSpec) -> list[tuple]:
+    """What a tree does, node by node (labels aside: an unnamed duplicate SubTree is 'x#2' here, 'x_2' there)."""
+    return [(n.tag, n.kind, n.params, n.ports, n.namespace, len(n.children)) for n in root.walk()]
+
+
+def test_yaml_to_xml_to_yaml_gives_the_same_trees(tmp_path):
+    """Round trip of the library above and of docs/trees.md's tree files: the same nodes, ports and scopes."""
+    registry = default_registry()
+    docs = Path(__file__).resolve().parents[2] / "docs" / "trees.md"
+    blocks = re.findall(
+        r"```yaml\n# file: ([\w./-]+)[^\n]*\n(.*?)```", docs.read_text(encoding="utf-8"), re.S
+    )
+    sources = [name for name, _ in blocks]
+    write(tmp_path, {**LIBRARY, **{name: text for name, text in blocks}})
+    checked, refused = 0, []
+    for name in ["hooker.yaml", *sources]:
+        path = tmp_path / name
+        original = Loader(registry, check_world=False).load(str(path))
+        if not isinstance(original, list):
+            continue  # a scenario
+        back = tmp_path / "back" / name
+        back.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            xml_text = tree_file_to_xml(str(path), registry)
+        except ValueError as exc:
+            assert "cannot be written as an XML attribute" in str(exc)
+            refused.append(name)
+            continue
+        back.write_text(xml_to_tree_yaml(xml_text, registry))
+        (again,) = Loader(registry, check_world=False).load(str(back))
+        assert _shape(again.root) == _shape(original[0].root), name
+        checked += 1
+    assert checked >= 8
+    # literals.yaml: its SetBlackboard value is a mapping, and XML attributes hold no mappings.
+    assert refused == ["literals.yaml"]
+
+
+def test_xml_to_yaml_types_attributes_by_port(node_registry):
+    text = xml_to_tree_yaml(MAIN_XML, default_registry())
+    assert "duration: 0.5" in text and "wait: false" in text and "remap: {seconds: 0.25" in text
+    with pytest.raises(ValueError, match="unknown port 'durration'"):
+        xml_to_tree_yaml(
+            '<root><BehaviorTree ID="t"><Wait durration="1"/></BehaviorTree></root>', default_registry()
+        )
+    with pytest.raises(ValueError, match="expected float, got 'soon'"):
+        xml_to_tree_yaml(
+            '<root><BehaviorTree ID="t"><Wait duration="soon"/></BehaviorTree></root>', default_registry()
+        )
