@@ -140,10 +140,17 @@ def score_candidates(
     if chosen.target_sign not in (1.0, -1.0):
         raise ValueError(f"target_sign must be +1 or -1, got {chosen.target_sign}")
     loop_term = chosen.target_sign * _weighted_sum(alpha, loop_t)
-    deviation = loop_t - loop_t.mean(axis=(1, 2), keepdims=True)
-    deviation *= deviation
-    uniformity_term = _weighted_sum(zeta, deviation)
-    max_abs = np.abs(loop_t).reshape(count, -1).max(axis=1)
+    flat = loop_t.reshape(count, -1)
+    if isinstance(zeta, float):
+        # sum (T - mean)^2 = sum T^2 - n mean^2, without a (K, n1, n2) temporary
+        mean = flat.mean(axis=1)
+        uniformity_term = zeta * (np.einsum("kc,kc->k", flat, flat) - flat.shape[1] * mean * mean)
+        np.maximum(uniformity_term, 0.0, out=uniformity_term)
+    else:
+        deviation = loop_t - loop_t.mean(axis=(1, 2), keepdims=True)
+        deviation *= deviation
+        uniformity_term = _weighted_sum(zeta, deviation)
+    max_abs = np.maximum(flat.max(axis=1), -flat.min(axis=1))
     partner_term = np.zeros(count)
     betas = chosen.beta
     per_partner = not np.isscalar(betas) and isinstance(betas, Sequence) and not isinstance(betas, np.ndarray)

@@ -116,11 +116,18 @@ def _dot(ax: NDArray, ay: NDArray, az: NDArray, bx: NDArray, by: NDArray, bz: ND
 
 
 def _writhe_block(pa: NDArray[np.float64], pb: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Writhe matrix block: component-first vertices ``(3, ..., na + 1, 1)`` and ``(3, 1, nb + 1)``."""
+    """Writhe matrix block: component-first vertices ``(3, L, R, 1)`` and ``(3, 1, 1, C)`` -> (L, R-1, C-1).
+
+    Works on the flattened (L * R * C) vertex-pair arrays so every elementwise operation runs over
+    one long contiguous vector: neighbour ``j + 1`` is flat offset 1 and neighbour ``i + 1`` is flat
+    offset C. Entries that straddle a row (or chain) boundary are computed too and dropped at the
+    end (the guards keep them finite).
+    """
+    chains, rows, cols = pa.shape[1], pa.shape[2], pb.shape[3]
     # One unit vector per vertex pair.
-    ux = pb[0] - pa[0]
-    uy = pb[1] - pa[1]
-    uz = pb[2] - pa[2]
+    ux = (pb[0] - pa[0]).ravel()
+    uy = (pb[1] - pa[1]).ravel()
+    uz = (pb[2] - pa[2]).ravel()
     inverse_norm = ux * ux
     inverse_norm += uy * uy
     inverse_norm += uz * uz
@@ -130,19 +137,17 @@ def _writhe_block(pa: NDArray[np.float64], pb: NDArray[np.float64]) -> NDArray[n
     ux *= inverse_norm
     uy *= inverse_norm
     uz *= inverse_norm
-    # Face normals shared between neighbouring segment pairs.
-    ax, ay, az = _unit_cross(
-        ux[..., :, :-1], uy[..., :, :-1], uz[..., :, :-1], ux[..., :, 1:], uy[..., :, 1:], uz[..., :, 1:]
-    )
-    bx, by, bz = _unit_cross(
-        ux[..., :-1, :], uy[..., :-1, :], uz[..., :-1, :], ux[..., 1:, :], uy[..., 1:, :], uz[..., 1:, :]
-    )
-    a0x, a0y, a0z = ax[..., :-1, :], ay[..., :-1, :], az[..., :-1, :]  # A[i, j]
-    a1x, a1y, a1z = ax[..., 1:, :], ay[..., 1:, :], az[..., 1:, :]  # A[i+1, j]
-    b0x, b0y, b0z = bx[..., :, :-1], by[..., :, :-1], bz[..., :, :-1]  # B[i, j]
-    b1x, b1y, b1z = bx[..., :, 1:], by[..., :, 1:], bz[..., :, 1:]  # B[i, j+1]
+    # Face normals shared between neighbouring segment pairs: A[n] ~ (i, j)x(i, j+1), B[n] ~ (i, j)x(i+1, j).
+    ax, ay, az = _unit_cross(ux[:-1], uy[:-1], uz[:-1], ux[1:], uy[1:], uz[1:])
+    bx, by, bz = _unit_cross(ux[:-cols], uy[:-cols], uz[:-cols], ux[cols:], uy[cols:], uz[cols:])
+    count = ux.size - cols - 1  # flat positions n that have all four neighbours
+    a0x, a0y, a0z = ax[:count], ay[:count], az[:count]  # A[i, j]
+    a1x, a1y, a1z = ax[cols : cols + count], ay[cols : cols + count], az[cols : cols + count]  # A[i+1, j]
+    b0x, b0y, b0z = bx[:count], by[:count], bz[:count]  # B[i, j]
+    b1x, b1y, b1z = bx[1 : 1 + count], by[1 : 1 + count], bz[1 : 1 + count]  # B[i, j+1]
     # Omega* = asin(n1.n2) + asin(n2.n3) + asin(n3.n4) + asin(n4.n1) with n3 = -A[i+1,j], n4 = -B[i,j].
-    omega = np.zeros(a0x.shape)
+    omega = np.zeros(chains * rows * cols)
+    total = omega[:count]
     for factor, dot in (
         (1.0, _dot(a0x, a0y, a0z, b1x, b1y, b1z)),
         (-1.0, _dot(a1x, a1y, a1z, b1x, b1y, b1z)),
@@ -152,20 +157,22 @@ def _writhe_block(pa: NDArray[np.float64], pb: NDArray[np.float64]) -> NDArray[n
         np.clip(dot, -1.0, 1.0, out=dot)
         np.arcsin(dot, out=dot)
         if factor > 0:
-            omega += dot
+            total += dot
         else:
-            omega -= dot
+            total -= dot
     # sign((r34 x r12) . r13) = sign(-U[i+1, j] . (U[i, j] x U[i, j+1])); 0 for coplanar quadrilaterals.
-    orientation = _dot(ux[..., 1:, :-1], uy[..., 1:, :-1], uz[..., 1:, :-1], a0x, a0y, a0z)
+    orientation = _dot(
+        ux[cols : cols + count], uy[cols : cols + count], uz[cols : cols + count], a0x, a0y, a0z
+    )
     sign = (orientation < -_DEGENERATE_SINE).astype(np.float64)
     sign -= orientation > _DEGENERATE_SINE
-    omega *= sign
-    omega *= 1.0 / _FOUR_PI
-    return omega
+    total *= sign
+    total *= 1.0 / _FOUR_PI
+    return omega.reshape(chains, rows, cols)[:, :-1, :-1]
 
 
 # Vertex pairs per block: small enough for the temporaries to stay in cache.
-_BLOCK_VERTEX_PAIRS = 24_576
+_BLOCK_VERTEX_PAIRS = 16_384
 
 
 def _writhe_core(vertices_a: NDArray[np.float64], vertices_b: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -184,6 +191,7 @@ def _writhe_core(vertices_a: NDArray[np.float64], vertices_b: NDArray[np.float64
     pb = np.ascontiguousarray((vertices_b - origin).T)[:, None, :]  # (3, 1, nb+1)
     result = np.empty((flat_a.shape[0], rows - 1, cols - 1))
     pairs_per_chain = rows * cols
+    pb = pb[:, :, None, :]  # (3, 1, 1, nb+1)
     if pairs_per_chain <= _BLOCK_VERTEX_PAIRS:
         chains_per_block = max(1, _BLOCK_VERTEX_PAIRS // pairs_per_chain)
         for start in range(0, flat_a.shape[0], chains_per_block):
@@ -196,8 +204,8 @@ def _writhe_core(vertices_a: NDArray[np.float64], vertices_b: NDArray[np.float64
             chain = flat_a[chain_index]
             for start in range(0, rows - 1, segments_per_block):
                 stop = min(start + segments_per_block, rows - 1)
-                pa = np.ascontiguousarray(chain[start : stop + 1].T)[:, :, None]  # (3, seg+1, 1)
-                result[chain_index, start:stop] = _writhe_block(pa, pb)
+                pa = np.ascontiguousarray(chain[start : stop + 1].T)[:, None, :, None]  # (3, 1, seg+1, 1)
+                result[chain_index, start:stop] = _writhe_block(pa, pb)[0]
     return result.reshape(*lead_shape, rows - 1, cols - 1)
 
 

@@ -44,6 +44,9 @@ def test_scores_equal_eq_4_computed_chain_by_chain():
         result.gli, [writhe_matrix(c, LOOP, closed_b=True).sum() for c in chains], atol=1e-12
     )
     assert not result.capped.any()
+    scalar = score_candidates(chains, LOOP, [partner], EntanglementWeights(alpha=1.3, beta=0.7, zeta=2.5))
+    expected_scalar = [expected_score(c, LOOP, [partner], 1.3, 0.7, 2.5) for c in chains]
+    np.testing.assert_allclose(scalar.scores, expected_scalar, atol=1e-12)
 
 
 def test_score_is_monotone_in_each_term():
