@@ -3,8 +3,8 @@
 A tree file maps onto BT.CPP's XML one to one: a tag is an element, its ports and parameters are
 attributes, ``{key}`` stays ``{key}``, every entry of ``trees:`` (and of the included files) becomes a
 ``<BehaviorTree ID=...>`` and ``SubTree: {id: X, remap: {inner: value}}`` becomes
-``<SubTree ID="X" name="X" inner="value"/>`` (the name is the SubTree's blackboard scope in both loaders). The result builds with
-``py_trees.parsers.behaviour_tree_xml.parse_behaviour_tree_xml`` when every tag in it is a leaf or a node
+``<SubTree ID="X" name="X" inner="value"/>`` (the name is the SubTree's blackboard scope in both loaders).
+The result builds with ``py_trees.parsers.behaviour_tree_xml.parse_behaviour_tree_xml`` when every tag in it is a leaf or a node
 that parser knows (Sequence, Selector/Fallback, Parallel, py_trees' decorators, SubTree).
 
 :func:`xml_to_tree_yaml` goes the other way: it reads such a document into a tree library (YAML text), turning
@@ -24,15 +24,19 @@ Differences that remain, by construction of the two loaders:
 
 from __future__ import annotations
 
+import enum
 import os
 import re
+import typing
 import xml.etree.ElementTree as ET
 from collections import Counter
+from types import UnionType
 from typing import Any
 
 import yaml
 
 from bt.catalog import CONTROL, Reference
+from bt.errors import SpecErrors
 from bt.registry import Registry
 from bt.spec import Loader, Scenario
 from bt.yamlsrc import Y, load_file, load_text
@@ -235,9 +239,14 @@ def _is_reference(text: str) -> bool:
 
 
 def _scalar(text: str) -> Any:
-    """A YAML 1.2 scalar read of an attribute (``"0.25"`` -> 0.25, ``"true"`` -> True, else the text)."""
-    value = load_text(text, "<xml attribute>").plain() if text.strip() else text
-    return value if isinstance(value, (bool, int, float, str)) or value is None else text
+    """A number, bool or null read from an attribute as YAML 1.2 would (``"0.25"`` -> 0.25), else the text."""
+    if text.strip() in ("null", "~"):
+        return None
+    try:
+        value = load_text(text, "<xml attribute>").plain()
+    except SpecErrors:
+        return text
+    return value if isinstance(value, (bool, int, float)) else text
 
 
 def _scalar_or_list(text: str) -> Any:
@@ -250,10 +259,6 @@ def _scalar_or_list(text: str) -> Any:
 
 def _typed(text: str, tp: Any, what: str) -> Any:
     """An attribute string as a literal of the declared type (references stay strings)."""
-    import enum
-    import typing
-    from types import UnionType
-
     if _is_reference(text) or tp is Reference:
         return text
     origin = typing.get_origin(tp)
