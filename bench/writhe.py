@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import sys
 import time
@@ -178,7 +179,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
     arguments = parser.parse_args()
-    print(f"numpy {np.__version__}; goals: >= 1.5x topoly at N >= 256, >= 20000 configs/s\n")
+    load = ", ".join(f"{value:.2f}" for value in os.getloadavg())
+    print(f"numpy {np.__version__}; load average {load} on {os.cpu_count()} cores (wall-clock medians)")
+    print("goals: >= 1.5x topoly at N >= 256, >= 20000 configs/s\n")
     bench_gli(arguments.quick)
     bench_scoring(arguments.quick)
 
