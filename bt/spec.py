@@ -167,6 +167,7 @@ class Loader:
         self.check_world = check_world
         self.errors: list[SpecError] = []
         self._libraries: dict[str, TreeLibrary] = {}
+        self._subtree_scopes: dict[str, tuple[Location, str]] = {}  # per agent: scope -> (where, node path)
 
     # -- errors -------------------------------------------------------------------------------------------
     def _err(self, loc: Location, message: str, path: str = "", hint: str = "", related=()) -> None:
@@ -510,6 +511,7 @@ class Loader:
         if library.main not in library.trees:
             return None
         tree = library.trees[library.main]
+        self._subtree_scopes = {}
         scope = _Scope(agent, "/" + agent, {}, library, (library.main,))
         return self._node(tree.node, scope, agent, Counter())
 
@@ -784,6 +786,13 @@ class Loader:
                     else:
                         remap[inner] = Const(raw)
         namespace = f"{scope.namespace}/{re.sub(r'[^A-Za-z0-9_]', '_', label)}"
+        if namespace in self._subtree_scopes:
+            # Two instances sharing a scope would share their private keys.
+            other_loc, other_path = self._subtree_scopes[namespace]
+            self._err(loc, f"this SubTree's scope {namespace} is already the scope of {other_path}", path,
+                      "give one of them a distinct 'name'", related=[(other_loc, f"{other_path} uses {namespace}")])
+            return None
+        self._subtree_scopes[namespace] = (loc, path)
         inner_scope = _Scope(scope.agent, namespace, remap, scope.library, (*scope.subtree_stack, tree_id))
         spec = NodeSpec("SubTree", "subtree", label, path, loc, {"id": tree_id}, namespace=scope.namespace)
         child = self._node(tree.node, inner_scope, path, Counter())
