@@ -134,6 +134,13 @@ def test_bad_arguments_raise_clear_value_errors():
             arm.set_joint_position_targets({"elbow": 1.0})
         with pytest.raises(ValueError, match="gripper width"):
             arm.set_gripper_width(0.2)
+        nao = world.add_robot("n", {"model": "nao", "base": [2, 0, 0, 0]})
+        with pytest.raises(ValueError, match="posed by the adapter"):
+            nao.set_joint_position_targets({"LKneePitch": 1.0})
+        with pytest.raises(ValueError, match="posture"):
+            nao.set_posture("sit")
+        with pytest.raises(ValueError, match="torso height"):
+            nao.set_posture(0.5)
 
 
 def test_close_is_idempotent_and_disconnects():

@@ -109,6 +109,8 @@ class Robot:
     #: limb name -> list of (link name, offset (m) in that link's frame); skeleton() turns each into (k, 3).
     SKELETON: ClassVar[dict[str, list[tuple[str, tuple[float, float, float]]]]] = {}
     FIXED_BASE: ClassVar[bool] = True
+    #: Joints posed kinematically by the adapter (no motor; reset every step): not commandable.
+    KINEMATIC_JOINTS: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, world: World, name: str, base: list[float] | tuple[float, ...], options: dict) -> None:
         """Load the robot into ``world``.
@@ -252,6 +254,11 @@ class Robot:
             raise ValueError(f"robot {self.name!r}: joint targets must be finite, got {values}")
         return joints, values
 
+    def _reject_kinematic(self, joints: list[JointInfo]) -> None:
+        posed = [j.name for j in joints if j.name in self.KINEMATIC_JOINTS]
+        if posed:
+            raise ValueError(f"robot {self.name!r}: joints {posed} are posed by the adapter, not commandable")
+
     def set_joint_position_targets(
         self,
         targets: dict[str, float] | np.ndarray | list[float],
@@ -267,6 +274,7 @@ class Robot:
             max_velocity: Optional speed cap (rad/s or m/s) applied to every commanded joint.
         """
         joints, values = self._targets(targets)
+        self._reject_kinematic(joints)
         for joint, value in zip(joints, values, strict=True):
             effort = (
                 joint.max_effort if max_efforts is None else max_efforts.get(joint.name, joint.max_effort)
@@ -287,6 +295,7 @@ class Robot:
     def set_joint_velocity_targets(self, targets: dict[str, float] | np.ndarray | list[float]) -> None:
         """Command velocity targets (rad/s or m/s) with the URDF effort limits."""
         joints, values = self._targets(targets)
+        self._reject_kinematic(joints)
         p.setJointMotorControlArray(
             self.body_id,
             [j.index for j in joints],
@@ -297,7 +306,10 @@ class Robot:
         )
 
     def reset_joint_positions(self, positions: dict[str, float] | np.ndarray | list[float]) -> None:
-        """Set joint positions instantly (setup and tests only) and hold them with position targets."""
+        """Set joint positions instantly (setup and tests only) and hold them with position targets.
+
+        Kinematic joints (``KINEMATIC_JOINTS``) are set too, but the adapter re-poses them at the next step.
+        """
         joints, values = self._targets(positions)
         p.resetJointStatesMultiDof(
             self.body_id,
@@ -306,7 +318,9 @@ class Robot:
             [[0.0] for _ in values],
             physicsClientId=self._client,
         )
-        self.set_joint_position_targets({j.name: v for j, v in zip(joints, values, strict=True)})
+        self.set_joint_position_targets(
+            {j.name: v for j, v in zip(joints, values, strict=True) if j.name not in self.KINEMATIC_JOINTS}
+        )
 
     # ---------------------------------------------------------------- links
     def link_index(self, link: str) -> int:

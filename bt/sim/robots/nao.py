@@ -1,8 +1,9 @@
 """NAO-like humanoid: two 5-DOF arms, a head with RGB-D cameras, posed legs, base on a constraint.
 
 The base (torso) rides on a JOINT_FIXED constraint (design §7); the legs are posed kinematically from
-the torso height (crouch <-> stand) and swing while the base walks. Legs do not collide with the
-ground plane (they would fight the constraint) but do with objects and other robots.
+the torso height (crouch <-> stand) and swing while the base walks: they have no motors and their
+joint states are set every step with the animation's velocity (they carry nothing, and motor rows
+would cost solver time). Legs do not collide with the ground plane but do with objects and robots.
 """
 
 from __future__ import annotations
@@ -71,6 +72,9 @@ class Nao(Robot):
 
     MODEL: ClassVar[str] = "nao"
     FIXED_BASE: ClassVar[bool] = False
+    KINEMATIC_JOINTS: ClassVar[frozenset[str]] = frozenset(
+        f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES
+    )
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "posture": OptionSpec(str, "stand", "initial posture", ("stand", "crouch")),
         "leg_swing": OptionSpec(bool, True, "swing the legs while the base walks (animation only)"),
@@ -154,6 +158,18 @@ class Nao(Robot):
         self.reset_joint_positions(rest)
         self.set_arm_targets("left", [rest[j] for j in self.arm_joint_names["left"]])
         self.set_arm_targets("right", [rest[j] for j in self.arm_joint_names["right"]])
+        # Legs are posed kinematically: no motors (each motor row costs solver time on every
+        # iteration), joint states reset every step with the animation's velocity.
+        self._leg_order = [f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES]
+        self._leg_indices = [self.joint(n).index for n in self._leg_order]
+        p.setJointMotorControlArray(
+            self.body_id,
+            self._leg_indices,
+            p.VELOCITY_CONTROL,
+            forces=[0.0] * len(self._leg_indices),
+            physicsClientId=client,
+        )
+        self._leg_pose = np.array([rest[n] for n in self._leg_order])
         self._attach_base_constraint()
         width, height = (int(v) for v in self.options["camera_size"])
         for camera_name, link in (("top", "CameraTop"), ("bottom", "CameraBottom")):
@@ -292,5 +308,16 @@ class Nao(Robot):
         self._swing_weight = (
             min(1.0, self._swing_weight + rate) if moving else max(0.0, self._swing_weight - rate)
         )
+        velocities = np.zeros(len(self._leg_order))
         if legs_change or self._swing_weight > 0:
-            self.set_joint_position_targets(self._leg_targets(0.35 * self._swing_weight))
+            targets = self._leg_targets(0.35 * self._swing_weight)
+            pose = np.array([targets[n] for n in self._leg_order])
+            velocities = (pose - self._leg_pose) / dt
+            self._leg_pose = pose
+        p.resetJointStatesMultiDof(
+            self.body_id,
+            self._leg_indices,
+            [[v] for v in self._leg_pose],
+            [[v] for v in velocities],
+            physicsClientId=self._client,
+        )
