@@ -82,7 +82,10 @@ def _puncture(tri_sides: np.ndarray, n_regions: int) -> np.ndarray:
     if len(crossing) == 0:
         return crossing
     keys = lo[crossing].astype(np.int64) * n_regions + hi[crossing]
-    unique_keys, first = np.unique(keys, return_index=True)
+    sorted_keys, order = sort_with_order(keys, n_regions * n_regions)
+    run_start = np.ones(len(sorted_keys), dtype=bool)
+    run_start[1:] = sorted_keys[1:] != sorted_keys[:-1]
+    unique_keys, first = sorted_keys[run_start], order[run_start]
     graph = coo_matrix(
         (np.ones(len(unique_keys)), (unique_keys // n_regions, unique_keys % n_regions)),
         shape=(n_regions,) * 2,

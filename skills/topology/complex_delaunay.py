@@ -40,7 +40,7 @@ class DelaunayComplex:
             ``edge_keys``.
         edge_keys: (E,) int64 ``u * n + v``, ascending.
         edge_lengths: (E,) metres.
-        tri_vertices: (T, 3) vertex ids of every Delaunay triangle.
+        tri_faces: (T,) face index ``tet * 4 + k`` (face k is opposite vertex k) of every Delaunay triangle.
         tri_weights: (T,) longest edge, metres.
         tri_edges: (T, 3) edge ids.
         tri_tets: (T, 2) the two tetrahedra on either side; ``n_tets`` stands for infinity.
@@ -55,7 +55,7 @@ class DelaunayComplex:
     edges: np.ndarray
     edge_keys: np.ndarray
     edge_lengths: np.ndarray
-    tri_vertices: np.ndarray
+    tri_faces: np.ndarray
     tri_weights: np.ndarray
     tri_edges: np.ndarray
     tri_tets: np.ndarray
@@ -67,6 +67,12 @@ class DelaunayComplex:
     @property
     def n_points(self) -> int:
         return int(self.points.shape[0])
+
+    @property
+    def tri_vertices(self) -> np.ndarray:
+        """(T, 3) ascending vertex ids of every triangle (computed on demand)."""
+        faces = np.asarray(_FACES_OPPOSITE)[self.tri_faces & 3]
+        return np.take_along_axis(self.tet_vertices[self.tri_faces >> 2], faces, axis=1)
 
     @property
     def n_tets(self) -> int:
@@ -158,25 +164,27 @@ def build_delaunay_complex(points: np.ndarray) -> DelaunayComplex:
     edge_lengths = all_lengths
     edges = np.stack([edge_keys // n, edge_keys % n], axis=1)
 
-    # Each interior triangle is seen from both tetrahedra: keep it once, from the lower tet id.
+    # Each interior triangle is seen from both tetrahedra: keep it once, from the lower tet id. Face k of a
+    # tetrahedron is the one opposite its vertex k; flat index tet * 4 + k.
     tet_ids = np.arange(n_tets)
     keep = (neighbours == -1) | (tet_ids[:, None] < neighbours)
-    tet_of, opposite = np.nonzero(keep)
-    face_table = np.asarray(_FACES_OPPOSITE)
+    flat = np.flatnonzero(keep.ravel())
+    tet_of = flat >> 2
     slot_table = np.asarray(
         [
             [_TET_EDGES.index((f[0], f[1])), _TET_EDGES.index((f[0], f[2])), _TET_EDGES.index((f[1], f[2]))]
             for f in _FACES_OPPOSITE
         ]
     )
-    rows = tet_of[:, None]
-    tri_vertices = tets[rows, face_table[opposite]]
-    other = neighbours[tet_of, opposite]
+    face_weights = np.empty((n_tets, 4))
+    for k, (s0, s1, s2) in enumerate(slot_table):
+        face_weights[:, k] = np.maximum(
+            np.maximum(slot_lengths[:, s0], slot_lengths[:, s1]), slot_lengths[:, s2]
+        )
+    tri_weights = face_weights.ravel()[flat]
+    tri_edges = np.stack([slot_all[:, slot_table[:, c]].ravel()[flat] for c in range(3)], axis=1)
+    other = neighbours.ravel()[flat]
     tri_tets = np.stack([tet_of, np.where(other == -1, n_tets, other)], axis=1)
-    tri_slots = slot_table[opposite]
-    tri_edges = slot_all[rows, tri_slots]
-    tri_lengths = all_lengths[slot_all[rows, tri_slots]]
-    tri_weights = np.maximum(np.maximum(tri_lengths[:, 0], tri_lengths[:, 1]), tri_lengths[:, 2])
 
     return DelaunayComplex(
         points=points,
@@ -184,7 +192,7 @@ def build_delaunay_complex(points: np.ndarray) -> DelaunayComplex:
         edges=edges,
         edge_keys=edge_keys,
         edge_lengths=edge_lengths,
-        tri_vertices=tri_vertices,
+        tri_faces=flat,
         tri_weights=tri_weights,
         tri_edges=tri_edges,
         tri_tets=tri_tets,
@@ -253,13 +261,12 @@ def betti_curve(cx: DelaunayComplex, d_values: np.ndarray) -> BettiCurve:
         keep = keep.copy()
         keep[hull_ids[order][first]] = True
     kept_weights = weights[keep]
-    rank_desc = np.empty(len(kept_weights), dtype=np.float64)
-    rank_desc[np.argsort(-kept_weights, kind="stable")] = np.arange(1, len(kept_weights) + 1)
+    # Maximum spanning forest = minimum spanning forest of (c - w) > 0; w comes back as c - data (exact to
+    # rounding, irrelevant for thresholds that are not themselves triangle weights).
+    ceiling = float(kept_weights.max()) + 1.0
     size = cx.n_tets + 1
-    dual = coo_matrix((rank_desc, (a[keep], b[keep])), shape=(size, size)).tocsr()
-    forest_ranks = minimum_spanning_tree(dual).data.astype(np.int64)
-    weights_by_rank = np.sort(kept_weights)[::-1]
-    forest_weights = np.sort(weights_by_rank[forest_ranks - 1])
+    dual = coo_matrix((ceiling - kept_weights, (a[keep], b[keep])), shape=(size, size)).tocsr()
+    forest_weights = np.sort(ceiling - minimum_spanning_tree(dual).data)
     open_forest = len(forest_weights) - np.searchsorted(forest_weights, d_values, side="right")
 
     n_edges = np.searchsorted(np.sort(cx.edge_lengths), d_values, side="right")
