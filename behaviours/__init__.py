@@ -2,5 +2,6 @@
 
 from behaviours.generic import GENERIC_LEAVES
 from behaviours.motion import MOTION_LEAVES
+from behaviours.pick_place import PICK_PLACE_LEAVES
 
-LEAVES: list[type] = [*GENERIC_LEAVES, *MOTION_LEAVES]
+LEAVES: list[type] = [*GENERIC_LEAVES, *MOTION_LEAVES, *PICK_PLACE_LEAVES]

@@ -1,0 +1,134 @@
+"""Shared plumbing of the pick-and-place leaves: the arm model per robot, joint I/O, sphere estimates.
+
+Nothing here reads object poses from the simulator: the arm's own joint states (proprioception) come
+from the robot API, obstacles come from the workcell map given in the tree file, spheres from the
+``Track`` leaf's camera estimates on the blackboard.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from skills.control.model import PANDA_ARM_JOINTS, ArmModel
+
+_MODELS: weakref.WeakKeyDictionary[Any, ArmModel] = weakref.WeakKeyDictionary()
+
+#: Hand pointing straight down, fingers closing along world y: rows are the grasp frame's axes in the world.
+ROTATION_DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+def require_robot(kwargs: dict[str, Any], leaf: str) -> Any:
+    """The Panda handed to ``setup``; a clear error for any other robot."""
+    robot = kwargs.get("robot")
+    if robot is None:
+        raise RuntimeError(f"{leaf}: needs a robot (give the agent a 'robot' in a physics world)")
+    if not hasattr(robot, "set_gripper_width") or not set(PANDA_ARM_JOINTS) <= set(robot.joint_names):
+        raise RuntimeError(f"{leaf}: needs a Panda arm, got robot model {getattr(robot, 'MODEL', '?')!r}")
+    return robot
+
+
+def arm_model(robot: Any) -> ArmModel:
+    """The pinocchio arm model of ``robot`` (built once per robot, placed at its base)."""
+    model = _MODELS.get(robot)
+    if model is None:
+        model = ArmModel(robot.urdf_path(), transform_base_to_world=robot.transform_base_to_world())
+        _MODELS[robot] = model
+    return model
+
+
+def arm_q(robot: Any) -> np.ndarray:
+    """(7,) measured arm joint positions (rad) in model order."""
+    return robot.joint_positions(list(PANDA_ARM_JOINTS))
+
+
+def arm_dq(robot: Any) -> np.ndarray:
+    """(7,) measured arm joint velocities (rad/s) in model order."""
+    return robot.joint_states(list(PANDA_ARM_JOINTS)).velocities
+
+
+def command_arm(robot: Any, q_target: np.ndarray, max_velocity: float | None = None) -> None:
+    """Position targets (rad) for the seven arm joints (the fingers keep their own targets)."""
+    robot.set_joint_position_targets(
+        dict(zip(PANDA_ARM_JOINTS, np.asarray(q_target, float).tolist(), strict=True)),
+        max_velocity=max_velocity,
+    )
+
+
+def hold_arm(robot: Any) -> None:
+    """Stop the arm where it is (used when a motion leaf ends or is halted)."""
+    command_arm(robot, arm_q(robot))
+
+
+def pose_down(position_world: np.ndarray | list[float], yaw: float = 0.0) -> np.ndarray:
+    """4x4 grasp-frame pose at ``position_world`` (m), approach axis down, fingers turned by ``yaw`` (rad)."""
+    position = np.asarray(position_world, float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise ValueError(f"a position must be 3 finite numbers (m), got {position_world!r}")
+    c, s = np.cos(yaw), np.sin(yaw)
+    transform = np.eye(4)
+    transform[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ ROTATION_DOWN
+    transform[:3, 3] = position
+    return transform
+
+
+@dataclass(frozen=True)
+class SphereEstimates:
+    """The tracker's sphere estimates as read from the blackboard (all world frame).
+
+    Attributes:
+        names: Track names (e.g. ``red``, ``blue``).
+        positions: (k, 3) centres (m) predicted to ``time``.
+        velocities: (k, 3) velocities (m/s).
+        radii: (k,) radii (m).
+        time: Sim time (s) the estimates refer to.
+    """
+
+    names: list[str]
+    positions: np.ndarray
+    velocities: np.ndarray
+    radii: np.ndarray
+    time: float
+
+    @classmethod
+    def empty(cls) -> SphereEstimates:
+        return cls([], np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), 0.0)
+
+    @classmethod
+    def from_blackboard(cls, value: Any) -> SphereEstimates:
+        """Parse the dict ``Track`` writes: ``{"names", "positions", "velocities", "radii", "time"}``."""
+        if not isinstance(value, dict):
+            raise ValueError(f"sphere estimates must be the dict Track writes, got {type(value).__name__}")
+        try:
+            names = [str(n) for n in value["names"]]
+            positions = np.asarray(value["positions"], float).reshape(-1, 3)
+            velocities = np.asarray(value["velocities"], float).reshape(-1, 3)
+            radii = np.asarray(value["radii"], float).reshape(-1)
+            time = float(value["time"])
+        except KeyError as missing:
+            raise ValueError(f"sphere estimates lack the key {missing}") from None
+        if not (len(names) == len(positions) == len(velocities) == len(radii)):
+            raise ValueError("sphere estimates: names, positions, velocities and radii differ in length")
+        return cls(names, positions, velocities, radii, time)
+
+    def predicted(self, now: float) -> SphereEstimates:
+        """Constant-velocity prediction to sim time ``now`` (s)."""
+        lag = max(0.0, now - self.time)
+        return SphereEstimates(
+            self.names, self.positions + lag * self.velocities, self.velocities, self.radii, now
+        )
+
+    def to_blackboard(self) -> dict[str, Any]:
+        return {
+            "names": list(self.names),
+            "positions": self.positions.tolist(),
+            "velocities": self.velocities.tolist(),
+            "radii": self.radii.tolist(),
+            "time": float(self.time),
+        }
+
+    def __len__(self) -> int:
+        return len(self.names)

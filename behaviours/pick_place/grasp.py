@@ -1,0 +1,226 @@
+"""The Grasp leaf: see the object with the scene cameras, choose an antipodal grasp, take it and lift it.
+
+Phases: ``perceive`` (colour points of the object from every camera for `perceive_s`, so moving spheres
+that occlude it in one frame do not hide it in all), ``choose`` (``skills.grasping`` antipodal sampler,
+best score whose pre-grasp and grasp poses have IK solutions), ``approach`` (joint-space move to the
+pre-grasp pose), ``descend`` (Cartesian servo along the approach axis), ``close`` (force-limited, until
+the fingers stop), ``lift``. SUCCESS when the fingers are still apart after the lift (something is
+held); FAILURE when no grasp is found or the fingers closed on nothing.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+from py_trees.ports import PortInformation
+
+from behaviours.pick_place.common import arm_q, hold_arm
+from behaviours.pick_place.control import command_joint_step, servo_step, transform_to_se3
+from behaviours.pick_place.motion import _ArmLeaf
+from behaviours.pick_place.vision import HueRange, colour_points, to_hsv
+from skills.control.ik import solve_ik
+from skills.grasping.antipodal import Grasp as GraspCandidate
+from skills.grasping.antipodal import sample_antipodal_grasps
+from skills.perception.pointcloud import voxel_downsample
+
+
+class Grasp(_ArmLeaf, register=False):
+    """Perceive the object of `colour`, grasp it by the best antipodal grasp and lift it by `lift`."""
+
+    INPUT_PORTS = {
+        "colour": PortInformation(
+            list[float],
+            required=True,
+            description="object colour [hue_low, hue_high(, sat_min, val_min)] (OpenCV HSV)",
+        ),
+        "cameras": PortInformation(
+            list[str],
+            required=False,
+            default_value=["scene", "side"],
+            description="scene cameras to look with",
+        ),
+        "perceive_s": PortInformation(
+            float,
+            required=False,
+            default_value=0.5,
+            description="sim seconds of frames to collect object points from",
+        ),
+        "pregrasp_distance": PortInformation(
+            float,
+            required=False,
+            default_value=0.12,
+            description="start of the straight approach before the grasp (m)",
+        ),
+        "lift": PortInformation(
+            float, required=False, default_value=0.06, description="lift after closing (m)"
+        ),
+        "force": PortInformation(
+            float, required=False, default_value=40.0, description="finger force while holding (N per finger)"
+        ),
+        "joint_speed": PortInformation(
+            float, required=False, default_value=1.0, description="joint-space speed of the approach (rad/s)"
+        ),
+        "speed": PortInformation(
+            float,
+            required=False,
+            default_value=0.10,
+            description="end-effector speed while descending and lifting (m/s)",
+        ),
+    }
+    OUTPUT_PORTS = {
+        "grasp_pose": PortInformation(
+            np.ndarray, required=False, description="4x4 chosen grasp pose (world)"
+        ),
+        "width": PortInformation(float, required=False, description="finger opening on the object (m)"),
+    }
+
+    def __init__(self, name: str = "Grasp", **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        self.world: Any = None
+        self.rng: Any = None
+        self.phase = "perceive"
+        self.since = 0.0
+        self.points: list[np.ndarray] = []
+        self.camera_index = 0
+        self.grasp: GraspCandidate | None = None
+        self.q_pregrasp = np.zeros(7)
+        self.approach_start = np.zeros(7)
+        self.approach_s = 0.0
+        self.target: Any = None
+        self.last_width = 0.0
+
+    def setup(self, **kwargs: Any) -> None:
+        super().setup(**kwargs)
+        self.world = kwargs["world"]
+        self.rng = kwargs["rng"]
+
+    def initialise(self) -> None:
+        super().initialise()
+        self.colour = HueRange.parse("object", self.get_input("colour"))
+        self.phase, self.since = "perceive", self.clock.now
+        self.points, self.camera_index, self.grasp = [], 0, None
+        self.robot.open_gripper()
+
+    # ------------------------------------------------------------------ phases
+    def _perceive(self) -> Status:
+        cameras = list(self.get_input("cameras"))
+        frame = self.world.camera(cameras[self.camera_index % len(cameras)]).capture(segmentation=False)
+        self.camera_index += 1
+        points = colour_points(frame, to_hsv(frame.rgb), self.colour)
+        if len(points):
+            self.points.append(points)
+        self.feedback_message = f"collecting object points ({sum(len(p) for p in self.points)})"
+        if self.clock.now - self.since < self.get_input("perceive_s") or self.camera_index < len(cameras):
+            return Status.RUNNING
+        return self._choose()
+
+    def _choose(self) -> Status:
+        if not self.points:
+            self.feedback_message = "the object is not in view"
+            return Status.FAILURE
+        cloud = voxel_downsample(np.vstack(self.points), 0.003)
+        if len(cloud) < 16:
+            self.feedback_message = f"too few object points ({len(cloud)})"
+            return Status.FAILURE
+        support = float(np.min(cloud[:, 2]))  # the object rests on a surface at its lowest points
+        candidates = sample_antipodal_grasps(cloud, self.rng, support_height=support)
+        q_now = arm_q(self.robot)
+        distance = self.get_input("pregrasp_distance")
+        best: tuple[float, GraspCandidate, np.ndarray] | None = None
+        for candidate in candidates[:12]:
+            transform = candidate.transform_grasp_to_world
+            pregrasp = transform.copy()
+            pregrasp[:3, 3] -= distance * candidate.approach
+            seed = q_now.copy()
+            seed[0] = np.arctan2(pregrasp[1, 3], pregrasp[0, 3])
+            above = solve_ik(
+                self.model,
+                pregrasp,
+                seed,
+                self.rng,
+                position_tolerance=1e-3,
+                orientation_tolerance=1e-2,
+                max_restarts=3,
+            )
+            if not above.success:
+                continue
+            # Rank by score, then by how far the arm must turn (the two closing directions are equivalent).
+            merit = candidate.score - 0.02 * float(np.linalg.norm(above.q - q_now))
+            if best is None or merit > best[0]:
+                best = (merit, candidate, above.q)
+        if best is None:
+            self.feedback_message = f"no reachable grasp among {len(candidates)} candidates"
+            return Status.FAILURE
+        _, self.grasp, self.q_pregrasp = best
+        self._set_output("grasp_pose", self.grasp.transform_grasp_to_world.copy())
+        self.approach_start, self.approach_s = q_now, 0.0
+        self.phase = "approach"
+        self.feedback_message = (
+            f"grasp chosen (score {self.grasp.score:.2f}, width {self.grasp.width * 100:.1f} cm)"
+        )
+        return Status.RUNNING
+
+    def _approach(self, period: float) -> Status:
+        q = arm_q(self.robot)
+        delta = self.q_pregrasp - self.approach_start
+        length = max(float(np.linalg.norm(delta)), 1e-9)
+        self.approach_s = min(1.0, self.approach_s + self.get_input("joint_speed") * period / length)
+        reference = self.approach_start + self.approach_s * delta
+        if self.approach_s >= 1.0 and float(np.max(np.abs(self.q_pregrasp - q))) < 0.01:
+            assert self.grasp is not None
+            self.target = transform_to_se3(self.grasp.transform_grasp_to_world)
+            self.phase = "descend"
+        command_joint_step(self.robot, self.model, q, reference - q, period)
+        self.feedback_message = f"approach {self.approach_s * 100:.0f} %"
+        return Status.RUNNING
+
+    def _servo(self, period: float, next_phase: str) -> Status:
+        q = arm_q(self.robot)
+        dq, position_error, angle_error = servo_step(
+            self.model, q, self.target, period, self.get_input("speed")
+        )
+        self.feedback_message = f"{self.phase}: {position_error * 1000:.0f} mm to go"
+        if position_error <= 0.003 and angle_error <= 0.03:
+            hold_arm(self.robot)
+            self.phase, self.since = next_phase, self.clock.now
+            if next_phase == "close":
+                self.robot.close_gripper(self.get_input("force"))
+                self.last_width = self.robot.gripper_width()
+            return Status.RUNNING
+        command_joint_step(self.robot, self.model, q, dq, period)
+        return Status.RUNNING
+
+    def _close(self) -> Status:
+        width = float(self.robot.gripper_width())
+        if abs(width - self.last_width) > 2e-4:
+            self.since = self.clock.now
+        self.last_width = width
+        self.feedback_message = f"closing ({width * 1000:.1f} mm)"
+        if self.clock.now - self.since < 0.3:
+            return Status.RUNNING
+        self.target = transform_to_se3(self.grasp.transform_grasp_to_world)
+        self.target.translation = self.target.translation + np.array([0.0, 0.0, self.get_input("lift")])
+        self.phase = "lift"
+        return Status.RUNNING
+
+    def update(self) -> Status:
+        period = self.period.update(self.clock.now)
+        if self.phase == "perceive":
+            return self._perceive()
+        if self.phase == "approach":
+            return self._approach(period)
+        if self.phase == "descend":
+            return self._servo(period, "close")
+        if self.phase == "close":
+            return self._close()
+        if self.phase == "lift":
+            return self._servo(period, "check")
+        width = float(self.robot.gripper_width())
+        self._set_output("width", width)
+        if width < 0.005:
+            self.feedback_message = f"the fingers closed on nothing ({width * 1000:.1f} mm)"
+            return Status.FAILURE
+        self.feedback_message = f"holding, fingers {width * 1000:.1f} mm apart"
+        return Status.SUCCESS

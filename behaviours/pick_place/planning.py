@@ -1,0 +1,206 @@
+"""The Plan leaf: IK for the goal pose, RRT or RRT-Connect in joint space, shortcut + B-spline smoothing.
+
+Obstacles are the workcell map and the spheres where ``Track`` sees them now (inflated by a margin);
+spheres move, so a path is only good for a while: the tree guards its execution with ``DangerNear``.
+"""
+
+from __future__ import annotations
+
+import enum
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
+
+from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell
+from behaviours.pick_place.common import SphereEstimates, arm_model, arm_q, pose_down, require_robot
+from skills.control.ik import solve_ik
+from skills.control.model import ArmModel
+from skills.planning.rrt import PlanResult, plan_rrt, plan_rrt_connect
+from skills.planning.smoothing import shortcut, smooth_path
+
+
+class Planner(str, enum.Enum):
+    """Which sampling planner Plan runs."""
+
+    RRT = "rrt"
+    RRT_CONNECT = "rrt_connect"
+
+
+def end_effector_yaw(model: ArmModel, q: np.ndarray) -> float:
+    """Heading (rad) of the grasp frame's x axis projected on the floor."""
+    rotation = model.transform_ee_to_world(q)[:3, :3]
+    return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
+
+def goal_configuration(
+    model: ArmModel,
+    checker: WorkcellChecker,
+    position_world: np.ndarray,
+    yaw: float,
+    q_start: np.ndarray,
+    rng: np.random.Generator,
+    attempts: int = 8,
+) -> np.ndarray | None:
+    """A collision-free IK solution (rad) for the hand pointing down at ``position_world`` (m), or None.
+
+    The first attempt starts from ``q_start`` with the base joint turned towards the goal, which keeps
+    the solution in the same elbow-up family as the start; later attempts start from random
+    configurations. Among free solutions the one closest to ``q_start`` wins.
+    """
+    target = pose_down(position_world, yaw)
+    seed = q_start.copy()
+    seed[0] = np.clip(np.arctan2(position_world[1], position_world[0]), model.lower[0], model.upper[0])
+    best: np.ndarray | None = None
+    for attempt in range(attempts):
+        start = seed if attempt == 0 else model.random_configuration(rng, margin=0.1)
+        result = solve_ik(
+            model, target, start, rng, position_tolerance=1e-3, orientation_tolerance=1e-2, max_restarts=4
+        )
+        if result.success and checker.is_free(result.q):
+            if best is None or np.linalg.norm(result.q - q_start) < np.linalg.norm(best - q_start):
+                best = result.q
+            if attempt == 0:
+                break
+    return best
+
+
+class Plan(BehaviourWithPorts, register=False):
+    """Plan a collision-free joint path from the current configuration to the hand over `goal_position`.
+
+    SUCCESS with `path` written; RUNNING (waiting) while a tracked sphere blocks the start or the goal,
+    up to `wait_s`; FAILURE when no path is found.
+    """
+
+    INPUT_PORTS = {
+        "goal_position": PortInformation(
+            list[float], required=True, description="end-effector goal, hand pointing down (m)"
+        ),
+        "workcell": PortInformation(dict, required=True, description="static obstacle boxes of the cell"),
+        "spheres": PortInformation(
+            dict, required=False, default_value={}, description="sphere estimates written by Track"
+        ),
+        "planner": PortInformation(
+            Planner, required=False, default_value=Planner.RRT_CONNECT, description="rrt | rrt_connect"
+        ),
+        "sphere_margin": PortInformation(
+            float,
+            required=False,
+            default_value=0.04,
+            description="clearance kept from the spheres' current positions (m)",
+        ),
+        "max_iterations": PortInformation(
+            int, required=False, default_value=4000, description="sampling iterations before giving up"
+        ),
+        "holding": PortInformation(
+            bool,
+            required=False,
+            default_value=True,
+            description="check a ball around the grasp frame for the held object",
+        ),
+        "wait_s": PortInformation(
+            float,
+            required=False,
+            default_value=2.0,
+            description="sim seconds to wait for a blocked start or goal to clear",
+        ),
+    }
+    OUTPUT_PORTS = {
+        "path": PortInformation(np.ndarray, required=True, description="(k, 7) joint waypoints (rad)"),
+        "plans": PortInformation(int, required=False, description="paths this node has planned so far"),
+    }
+
+    def __init__(self, name: str = "Plan", **kwargs: Any) -> None:
+        super().__init__(name=name, **kwargs)
+        self.robot: Any = None
+        self.model: Any = None
+        self.clock: Any = None
+        self.rng: Any = None
+        self.started = 0.0
+        self.count = 0
+        self.last_result: PlanResult | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        self.robot = require_robot(kwargs, self.name)
+        self.model = arm_model(self.robot)
+        self.clock = kwargs["clock"]
+        self.rng = kwargs["rng"]
+
+    def initialise(self) -> None:
+        self.started = self.clock.now
+
+    def _spheres(self) -> SphereEstimates:
+        try:
+            value = self.get_input("spheres")
+        except NoDataAvailable:
+            return SphereEstimates.empty()
+        return (
+            SphereEstimates.from_blackboard(value).predicted(self.clock.now)
+            if value
+            else SphereEstimates.empty()
+        )
+
+    def update(self) -> Status:
+        boxes = boxes_from_workcell(self.get_input("workcell"))
+        goal = np.asarray(self.get_input("goal_position"), float)
+        if goal.shape != (3,):
+            raise ValueError(f"goal_position needs 3 numbers (m), got {goal.tolist()}")
+        spheres = self._spheres()
+        held = HeldObject() if self.get_input("holding") else None
+        checker = WorkcellChecker(
+            self.model, boxes, spheres.positions, spheres.radii + self.get_input("sphere_margin"), held=held
+        )
+        static = WorkcellChecker(self.model, boxes, held=held)
+        q_start = arm_q(self.robot)
+        if not static.is_free(q_start):
+            # Resting on the tray rim or touching the table: plan from where we are, obstacles padded less.
+            static = WorkcellChecker(self.model, boxes, padding=0.0)
+            checker = WorkcellChecker(self.model, boxes, spheres.positions, spheres.radii, padding=0.0)
+        waiting = self.clock.now - self.started < self.get_input("wait_s")
+        if not checker.is_free(q_start):
+            if waiting:
+                self.feedback_message = "a sphere is at the start: waiting"
+                return Status.RUNNING
+            checker = static
+        q_goal = goal_configuration(
+            self.model, checker, goal, end_effector_yaw(self.model, q_start), q_start, self.rng
+        )
+        if q_goal is None:
+            if waiting:
+                self.feedback_message = "no free goal configuration yet: waiting"
+                return Status.RUNNING
+            raise RuntimeError(f"no collision-free IK solution for the hand at {goal.tolist()}")
+        algorithm = Planner(self.get_input("planner"))
+        planner = plan_rrt_connect if algorithm is Planner.RRT_CONNECT else plan_rrt
+        result = planner(
+            q_start,
+            q_goal,
+            checker.is_free,
+            self.model.lower,
+            self.model.upper,
+            self.rng,
+            is_free_batch=checker.is_free_batch,
+            resolution=0.02,
+            max_iterations=self.get_input("max_iterations"),
+            time_limit=float("inf"),
+        )
+        self.last_result = result
+        if not result.success:
+            if waiting:
+                self.feedback_message = f"{algorithm.value}: no path yet, trying again"
+                return Status.RUNNING
+            self.feedback_message = f"{algorithm.value}: no path after {result.iterations} iterations"
+            return Status.FAILURE
+        short = shortcut(
+            result.path, checker.is_free, self.rng, iterations=50, is_free_batch=checker.is_free_batch
+        )
+        smoothed = smooth_path(short, checker.is_free, is_free_batch=checker.is_free_batch, resolution=0.01)
+        self.count += 1
+        self._set_output("path", smoothed.waypoints)
+        self._set_output("plans", self.count)
+        self.feedback_message = (
+            f"{algorithm.value}: {len(result.path)} nodes -> {len(short)} after shortcut, "
+            f"{'smoothed' if smoothed.smoothed else 'not smoothed'}, {result.iterations} iterations"
+        )
+        return Status.SUCCESS
