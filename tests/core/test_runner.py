@@ -75,7 +75,8 @@ def test_same_seed_same_trace_different_seed_different_draws(write, tmp_path):
     first, again, other = run(3, "1.jsonl"), run(3, "2.jsonl"), run(4, "3.jsonl")
     assert first == again
     assert first != other
-    draws = [v for line in first for v in json.loads(line).get("feedback", {}).values()]
+    draws = [v for line in first for path, v in json.loads(line).get("feedback", {}).items()
+             if path.endswith("/RandomDraw")]
     assert len(set(draws)) == 10  # 2 agents x 5 draws from one seeded stream, no repeats
 
 
