@@ -62,7 +62,23 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_show(args: argparse.Namespace) -> int:
     from bt.render import ascii_tree, dot_graph
 
-    agents = _agents(_load(Loader(_registry(args)), args.file))
+    registry = _registry(args)
+    agents = _agents(_load(Loader(registry), args.file))
+    if args.format == "xml":
+        from bt.xmlconv import tree_file_to_xml
+
+        files = sorted({a.tree_file for a in agents})
+        if len(files) != 1:
+            print(f"error: --format xml converts one tree file; this scenario uses {len(files)}: "
+                  f"{', '.join(files)}", file=sys.stderr)
+            return EXIT_INVALID
+        text = tree_file_to_xml(files[0], registry)
+        if args.output:
+            with open(args.output, "w", encoding="utf-8") as handle:
+                handle.write(text + "\n")
+        else:
+            print(text)
+        return 0
     if args.format == "ascii":
         print("\n\n".join(ascii_tree(a) for a in agents))
         return 0
@@ -373,7 +389,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("show", help="draw a tree")
     p.add_argument("file")
-    p.add_argument("--format", choices=["ascii", "dot", "png"], default="ascii")
+    p.add_argument("--format", choices=["ascii", "dot", "png", "xml"], default="ascii",
+                   help="xml: the tree file as BehaviorTree.CPP XML")
     p.add_argument("--output", "-o", help="output file (dot, png)")
     plugin_arg(p)
     p.set_defaults(func=cmd_show)

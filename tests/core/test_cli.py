@@ -79,6 +79,17 @@ def test_show_ascii_and_dot(capsys):
     assert dot.count("->") == 2 * 6  # 7 nodes per agent, 6 edges each
 
 
+def test_show_xml_is_bt_cpp_format(capsys):
+    import xml.etree.ElementTree as ET
+
+    assert main(["show", os.path.join(ROOT, "trees", "examples", "panda_reach.yaml"), "--format", "xml"]) == 0
+    root = ET.fromstring(capsys.readouterr().out)
+    assert root.get("main_tree_to_execute") == "reach_and_return"
+    subtrees = root.findall(".//SubTree")
+    assert [(e.get("ID"), e.get("name"), e.get("target")) for e in subtrees] == [
+        ("move", "to_reach", "{reach}"), ("move", "to_ready", "{ready}")]
+
+
 def test_plugin_file_not_found_is_exit_2(capsys):
     assert main(["leaves", "--plugin", "does/not/exist.py"]) == 2
     assert "plugin does/not/exist.py: file not found" in capsys.readouterr().err
