@@ -5,12 +5,13 @@ Baselines measured in the same run:
     * cameras: bare ``p.getCameraImage`` with the same matrices (no depth conversion, segmentation
       decoding or noise).
 
-Usage: ``python bench/sim.py [--steps 1200] [--frames 20]``. Figures are noisy on a shared machine.
+Usage: ``python bench/sim.py [--steps 1200] [--frames 20] [--repeats 3]``. Figures are noisy on a shared machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 
 import numpy as np
@@ -57,23 +58,32 @@ CASES = [
 ]
 
 
-def bench_physics(steps: int) -> list[tuple]:
+def bench_physics(steps: int, repeats: int) -> list[tuple]:
     rows = []
     for scene, robots, setup in CASES:
         with World(scene=scene, seed=0) as world:
             setup(world)
-            start = time.perf_counter()
-            world.step(steps)
-            ours = steps / (time.perf_counter() - start)
-            start = time.perf_counter()
-            for _ in range(steps):
-                p.stepSimulation(physicsClientId=world.client)
-            bare = steps / (time.perf_counter() - start)
+            ours = bare = 0.0
+            for _ in range(repeats):  # alternate and keep the best of each: less noise on a shared machine
+                start = time.perf_counter()
+                world.step(steps)
+                ours = max(ours, steps / (time.perf_counter() - start))
+                start = time.perf_counter()
+                for _ in range(steps):
+                    p.stepSimulation(physicsClientId=world.client)
+                bare = max(bare, steps / (time.perf_counter() - start))
             rows.append((scene, robots, ours, bare, ours / bare, ours / world.physics_hz))
     return rows
 
 
-def bench_cameras(frames: int) -> list[tuple]:
+def _per_call_ms(function, calls: int) -> float:
+    start = time.perf_counter()
+    for _ in range(calls):
+        function()
+    return (time.perf_counter() - start) / calls * 1000.0
+
+
+def bench_cameras(frames: int, repeats: int) -> list[tuple]:
     rows = []
     for renderer in ("tiny", "egl"):
         try:
@@ -96,30 +106,26 @@ def bench_cameras(frames: int) -> list[tuple]:
                     target=(0.45, 0.05, 0.2),
                     depth_noise_std=0.001,
                 )
-                camera.capture()  # warm-up
-                start = time.perf_counter()
-                for _ in range(frames):
-                    frame = camera.capture()
-                ours = (time.perf_counter() - start) / frames * 1000
+                frame = camera.capture()  # warm-up
                 view = frame.view_matrix.flatten(order="F").tolist()
                 projection = frame.projection_matrix.flatten(order="F").tolist()
                 flag = p.ER_TINY_RENDERER if renderer == "tiny" else p.ER_BULLET_HARDWARE_OPENGL
-                start = time.perf_counter()
-                for _ in range(frames):
-                    p.getCameraImage(
-                        width,
-                        height,
-                        view,
-                        projection,
-                        renderer=flag,
-                        flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
-                        physicsClientId=world.client,
-                    )
-                bare = (time.perf_counter() - start) / frames * 1000
-                start = time.perf_counter()
-                for _ in range(frames):
-                    frame.deproject()
-                cloud = (time.perf_counter() - start) / frames * 1000
+
+                bare_capture = functools.partial(
+                    p.getCameraImage,
+                    width,
+                    height,
+                    view,
+                    projection,
+                    renderer=flag,
+                    flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+                    physicsClientId=world.client,
+                )
+                ours = bare = cloud = float("inf")
+                for _ in range(repeats):  # alternate, keep the fastest of each
+                    ours = min(ours, _per_call_ms(camera.capture, frames))
+                    bare = min(bare, _per_call_ms(bare_capture, frames))
+                    cloud = min(cloud, _per_call_ms(frame.deproject, frames))
                 rows.append((renderer, f"{width}x{height}", ours, bare, ours / bare, cloud))
     return rows
 
@@ -128,10 +134,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1200, help="physics steps per scene")
     parser.add_argument("--frames", type=int, default=20, help="frames per camera case")
+    parser.add_argument("--repeats", type=int, default=3, help="alternating repetitions (best kept)")
     args = parser.parse_args()
-    physics = bench_physics(args.steps)
-    cameras = bench_cameras(args.frames)
-    print(f"\nPhysics at 240 Hz, {args.steps} steps (baseline: bare p.stepSimulation on the same world)")
+    physics = bench_physics(args.steps, args.repeats)
+    cameras = bench_cameras(args.frames, args.repeats)
+    print(
+        f"\nPhysics at 240 Hz, best of {args.repeats} x {args.steps} steps "
+        "(baseline: bare p.stepSimulation on the same world, no base/sphere motion or criteria)"
+    )
     print(
         f"| {'scene':<15} | {'robots':<15} | {'bt.sim steps/s':>14} | {'bare steps/s':>12} | {'ratio':>5} | {'x real time':>11} |"
     )
@@ -141,7 +151,7 @@ def main() -> None:
             f"| {scene:<15} | {robots:<15} | {ours:>14.0f} | {bare:>12.0f} | {ratio:>5.2f} | {realtime:>11.1f} |"
         )
     print(
-        f"\nCamera RGB + depth + segmentation, pick_and_place scene, {args.frames} frames "
+        f"\nCamera RGB + depth + segmentation, pick_and_place scene, best of {args.repeats} x {args.frames} frames "
         "(baseline: bare p.getCameraImage)"
     )
     print(

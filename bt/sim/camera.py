@@ -104,8 +104,15 @@ class Frame:
         depth = self.depth[rows, cols]
         near, far = self.near, self.far
         z_ndc = (far + near) / (far - near) - 2.0 * far * near / ((far - near) * depth)
-        ndc = np.column_stack([x_ndc_cols[cols], y_ndc_rows[rows], z_ndc, np.ones_like(depth)])
-        world = ndc @ np.linalg.inv(self.projection_matrix @ self.view_matrix).T
+        inverse = np.linalg.inv(self.projection_matrix @ self.view_matrix)
+        # Four broadcast products instead of an (N, 4) @ (4, 4) BLAS call: BLAS threads thrash on a
+        # loaded 2-core machine (5 -> 130 ms spread measured), the elementwise form does not.
+        world = (
+            x_ndc_cols[cols][:, None] * inverse[:, 0]
+            + y_ndc_rows[rows][:, None] * inverse[:, 1]
+            + z_ndc[:, None] * inverse[:, 2]
+            + inverse[:, 3]
+        )
         return world[:, :3] / world[:, 3:4]
 
     def point_cloud(self, body: int | None = None, link: int | None = None) -> np.ndarray:
