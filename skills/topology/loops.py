@@ -11,23 +11,35 @@ Pipeline (numpy/scipy, see ``complex_delaunay``, ``complex_annotate``, ``loops_s
    ``d = sqrt(2) * d_k`` (the geometric middle of the window) is used. With no such window, the middle of
    the longest constant run is used.
 3. Z2 edge annotations of ``K_d`` (puncture along complement regions, collapse free faces, reduce the
-   rest).
-4. Shortest-path trees from sources, the shortest loop of each homology class per source, greedy
-   independent basis, merged over sources.
+   rest; ``complex_annotate``).
+4. Shortest-path trees (scipy Dijkstra) from sources; per source the greedy basis of its candidate loops
+   (tree path + edge + tree path); greedy independent basis over the union (``loops_shortest``).
 5. Loop choice. Bounded complement regions of ``K_d`` (e.g. the inside of a surface-sampled bar) are
    filled; a loop whose class survives in the filled complex goes *through a hole*, the rest go *around a
    bar* (their spanning disk lies inside the material). Through-hole loops are a shortest basis of the
-   filled complex's H1 (loops on ``K_d``'s edges), bar loops complete the basis of ``K_d``'s H1. A loop is
-   *graspable* when it goes through a hole and its aperture (diameter of the largest disk inside the loop
-   projected on its best-fit plane that no cloud point within ``d`` of the plane enters) is at least the
-   hand width. Sorted: graspable first, then through-hole, then bar loops; larger aperture first.
+   filled complex's H1 (loops on ``K_d``'s edges), bar loops complete the basis of ``K_d``'s H1. When the
+   filled complex's Euler characteristic shows no class dies, every loop is a through-hole loop and the
+   second annotation is skipped. A loop is *graspable* when it goes through a hole and its aperture
+   (diameter of the largest disk inside the loop projected on its best-fit plane that no cloud point
+   within ``d`` of the plane enters) is at least the hand width. Sorted: graspable first, then other
+   through-hole loops, then bar loops; larger aperture first.
 
-What is guaranteed: the returned loops form a Z2 basis of H1(K_d) (checked against the exact Betti
-number). With ``all_sources=True`` they are the shortest loops of a first-homology basis (greedy over
-classes, exact per class; through-hole loops first). By default the sources are ``n_sources`` farthest
-points plus, for ``refine_rounds`` rounds, vertices of the loops found so far; then the k-th length is at
-most ``L_k + 2 r`` with ``r`` the reported ``source_cover_radius`` (graph distance, metres) and equal to
-the exact result on the tests' shapes (tests compare both modes); it is not exact in general.
+Loops are closed polylines through input points (in loop order, the input's frame), along edges of
+``K_d``: chords of the sampled surface, so a little shorter than geodesics on it. ``n_vertices`` resamples
+them evenly by arc length.
+
+What is guaranteed:
+
+* The loops form a Z2 basis of H1(K_d); their number equals the exactly computed ``beta1`` (checked at run
+  time against the Betti curve when ``d`` is automatic).
+* ``all_sources=True`` (every vertex a source): the loops are the shortest loops of a first-homology basis
+  (greedy over classes, exact per class), through-hole loops first: Dey, Sun and Wang's candidate set
+  contains a shortest basis and the matroid greedy finds it.
+* Default (``n_sources`` farthest points plus, for up to ``refine_rounds`` rounds, 4 vertices of each loop
+  found so far): if every vertex of the exact through-hole loops lies within graph distance ``r`` of a
+  source (``source_cover_radius`` bounds ``r``), the k-th through-hole loop is at most ``L_k + 2 r`` long,
+  ``L_k`` the exact k-th length. Bar loops get no bound. It is an approximation in general; on the
+  tests' shapes (torus surface, the mug) it equals the exact result (tests compare both modes).
 """
 
 from __future__ import annotations
@@ -406,6 +418,10 @@ def extract_loops_detailed(
                 break
         if len(selected) != ann_k.beta1:
             raise RuntimeError(f"selected {len(selected)} loops for beta1 = {ann_k.beta1}; annotation bug")
+    if curve is not None:
+        exact_beta1 = int(curve.beta1[np.argmin(np.abs(curve.d - d))])
+        if exact_beta1 != ann_k.beta1:
+            raise RuntimeError(f"annotation rank {ann_k.beta1} differs from the exact beta1 {exact_beta1}")
     seconds["shortest_loops"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()

@@ -112,6 +112,25 @@ def per_source_bases(
     return out
 
 
+def _greedy_by_argmin(cls: np.ndarray, length: np.ndarray, max_rank: int = 6) -> list[int] | None:
+    """Greedy basis of single-word classes by repeated arg-min over the classes outside the current span.
+
+    No sort; the span of k chosen classes is enumerated (2**k values), so this gives up (None) once the
+    rank would exceed ``max_rank``.
+    """
+    picks: list[int] = []
+    span = np.zeros(1, dtype=np.uint64)
+    while True:
+        outside = ~np.isin(cls, span)
+        if not outside.any():
+            return picks
+        if len(picks) == max_rank:
+            return None
+        j = int(np.argmin(np.where(outside, length, np.inf)))
+        picks.append(j)
+        span = np.concatenate([span, span ^ cls[j]])
+
+
 def _source_basis(source, dist, pred, edges, lengths, words, edge_id, independence_words) -> list[Candidate]:
     """Greedy basis of one source's candidates (see :func:`per_source_bases`); ``words`` per-word columns."""
     u, v = edges[:, 0], edges[:, 1]
@@ -132,8 +151,20 @@ def _source_basis(source, dist, pred, edges, lengths, words, edge_id, independen
     if len(keep) == 0:
         return []
     ids, uu, vv = ids[keep], uu[keep], vv[keep]
-    cls = np.stack([w[keep] for w in cls_words], axis=1)
     length = dist[uu] + dist[vv] + lengths[ids]
+    cls_words = [w[keep] for w in cls_words]
+    picks = _greedy_by_argmin(cls_words[0], length) if independence_words == 1 else None
+    if picks is not None:
+        return [
+            Candidate(
+                source=source,
+                edge=int(ids[j]),
+                length=float(length[j]),
+                cls=np.array([w[j] for w in cls_words], dtype=np.uint64),
+            )
+            for j in picks
+        ]
+    cls = np.stack(cls_words, axis=1)
     order = np.argsort(length, kind="stable")
     ids, cls, length = ids[order], cls[order], length[order]
     key = (
