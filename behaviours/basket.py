@@ -1,0 +1,820 @@
+"""Leaves of the cooperative basket carry (seed 000 §IV-§V): Scan, Walk, Entangle, SecureCheck, Lift,
+Transport, Release.
+
+The agents of a carry share one blackboard entry, the *team* (``{/shared/team}``): a dict
+``agent -> {"base": [x, y, yaw], "chain": (m, 3) list, "t": sim s, ...}`` that every leaf of this module
+refreshes for its agent on every tick, so partners see each other's current hooking chains and bases.
+The loop, the object's cloud and the split of the loop's edges (F: E -> A) are shared too.
+
+Perception is through the head camera only: Scan renders RGB-D, deprojects it with the camera's pose (the
+robot's own odometry), removes the ground and the robots, clusters and extracts loops. No leaf reads an
+object pose from the simulator.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, PortInformation
+
+from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
+from skills.perception.pointcloud import euclidean_clusters, voxel_downsample
+from skills.topology.entanglement import Manipulator, secure_entanglement, secure_pair
+from skills.topology.hook_search import EigenEntanglement, HookProblem, HookSearch
+from skills.topology.loop_geometry import loop_geometry, split_loop_edges
+from skills.topology.loops import extract_loops
+from skills.topology.scoring import EntanglementWeights
+from skills.topology.writhe import clearance
+
+#: Radius (m) of each segment of a NAO arm chain (torso -> shoulder -> elbow -> wrist -> hand tip) for
+#: clearance checks; the first segment lies inside the torso.
+ARM_SEGMENT_RADII = (0.0, 0.03, 0.028, 0.03)
+
+
+def _handles(kwargs: dict[str, Any], name: str) -> tuple[Any, Any, Any]:
+    robot, clock, agent = kwargs.get("robot"), kwargs.get("clock"), kwargs.get("agent")
+    if robot is None or not hasattr(robot, "arm_joints"):
+        raise RuntimeError(f"{name}: needs a humanoid robot (model 'nao') in a physics world")
+    if clock is None or agent is None:
+        raise RuntimeError(f"{name}: needs the runner's clock and agent context")
+    return robot, clock, agent
+
+
+def _team_port() -> dict[str, PortInformation]:
+    return {
+        "team": PortInformation(
+            dict, required=False, default_value={}, description="the team's shared state ({/shared/team})"
+        )
+    }
+
+
+def _team_out_port() -> dict[str, PortInformation]:
+    return {
+        "team_out": PortInformation(
+            dict, required=False, description="where the team's shared state is written ({/shared/team})"
+        )
+    }
+
+
+class ArmChain:
+    """Forward kinematics of one arm's hooking chain with pinocchio, in the world frame.
+
+    The chain is the robot's ``SKELETON`` limb ``<side>_arm`` (torso top -> shoulder -> elbow -> wrist ->
+    hand tip); the other joints stay at their values when the object was made and the base stays put.
+
+    Args:
+        robot: A NAO adapter.
+        side: ``"left"`` or ``"right"``.
+    """
+
+    def __init__(self, robot: Any, side: str) -> None:
+        import pinocchio as pin
+
+        self._pin = pin
+        self.joint_names = robot.arm_joints(side)
+        self.model = robot.pinocchio_model()
+        self.data = self.model.createData()
+        limb = robot.SKELETON[f"{side}_arm"]
+        self.frame_ids = [self.model.getFrameId(link) for link, _ in limb]
+        self.offsets = [np.asarray(offset, dtype=float) for _, offset in limb]
+        self.q = robot.pinocchio_q()
+        self.indices = [self.model.joints[self.model.getJointId(n)].idx_q for n in self.joint_names]
+        self.transform_base_to_world = robot.transform_base_to_world()
+        self.limits = robot.joint_limits(self.joint_names)
+
+    def __call__(self, arm_q: np.ndarray) -> np.ndarray:
+        """(m, 3) chain vertices (m, world frame) for the arm joints ``arm_q`` (rad, shoulder to wrist)."""
+        self.q[self.indices] = arm_q
+        self._pin.framesForwardKinematics(self.model, self.data, self.q)
+        local = np.array(
+            [
+                self.data.oMf[f].rotation @ offset + self.data.oMf[f].translation
+                for f, offset in zip(self.frame_ids, self.offsets, strict=True)
+            ]
+        )
+        rotation, translation = self.transform_base_to_world[:3, :3], self.transform_base_to_world[:3, 3]
+        return local @ rotation.T + translation
+
+
+class _TeamLeaf(BehaviourWithPorts, register=False):
+    """Shared plumbing: handles, and publishing this agent's base and hooking chain to the team."""
+
+    arm_side = "left"
+
+    def __init__(self, name: str, **kwargs: Any) -> None:
+        super().__init__(name=name, **kwargs)
+        self.robot: Any = None
+        self.clock: Any = None
+        self.agent_name = ""
+        self.rng: np.random.Generator | None = None
+
+    def setup(self, **kwargs: Any) -> None:
+        self.robot, self.clock, agent = _handles(kwargs, self.name)
+        self.agent_name = agent.name
+        self.rng = kwargs.get("rng")
+
+    def _side(self) -> str:
+        side = self.get_input("arm") if "arm" in self.input_ports() else self.arm_side
+        if side not in ("left", "right"):
+            raise ValueError(f"arm must be 'left' or 'right', got {side!r}")
+        return side
+
+    def _publish(self, **extra: Any) -> dict:
+        team = {k: dict(v) for k, v in self.get_input("team").items()}
+        entry = team.get(self.agent_name, {})
+        entry.update(
+            base=self.robot.base_pose().tolist(),
+            chain=self.robot.skeleton()[f"{self._side()}_arm"].tolist(),
+            t=float(self.clock.now),
+        )
+        entry.update(extra)
+        team[self.agent_name] = entry
+        self._set_output("team_out", team)
+        return team
+
+    def _partners(self, team: dict, max_age: float | None = None) -> dict[str, dict]:
+        now = float(self.clock.now)
+        return {
+            name: entry
+            for name, entry in team.items()
+            if name != self.agent_name
+            and not name.startswith("_")
+            and (max_age is None or now - float(entry.get("t", -1e9)) <= max_age)
+        }
+
+
+# ------------------------------------------------------------------------------------------------ Scan
+class Scan(_TeamLeaf, register=False):
+    """Find the graspable loop through the head camera; share it; compute this agent's grasp pose.
+
+    Renders the camera's RGB-D frame, deprojects it to the world (camera pose = the robot's odometry),
+    drops the ground and points near the robots, shares the cloud with the team and, once ``views``
+    agents have shared theirs, merges them: voxel grid, Euclidean clusters (the object is the largest),
+    ``extract_loops``, graspable loops only, and of those the one whose plane stands most upright (the
+    arms pass through it horizontally: the seed's approach heuristic from the loop normal). Then the plane
+    fit, the vertical split of the loop's edges between the agents (F: E -> A), and the grasp pose: on the
+    loop's long horizontal axis, ``stand_off`` from its centre at this agent's end, facing the centre,
+    shifted ``sideways`` so the hooking arm's shoulder is beside the loop plane.
+    """
+
+    INPUT_PORTS = {
+        **_team_port(),
+        "camera": PortInformation(str, required=False, default_value="top", description="head camera name"),
+        "views": PortInformation(
+            int, required=False, default_value=2, description="agents whose views are merged (>= 1)"
+        ),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+        "voxel": PortInformation(float, required=False, default_value=0.005, description="voxel size (m)"),
+        "cluster_tolerance": PortInformation(
+            float, required=False, default_value=0.015, description="Euclidean cluster link distance (m)"
+        ),
+        "robot_radius": PortInformation(
+            float, required=False, default_value=0.22, description="points this close to a base are robot (m)"
+        ),
+        "hand_width": PortInformation(
+            float, required=False, default_value=0.05, description="arm width a graspable loop admits (m)"
+        ),
+        "loop_vertices": PortInformation(
+            int, required=False, default_value=40, description="vertices of the resampled loop"
+        ),
+        "stand_off": PortInformation(
+            float,
+            required=False,
+            default_value=0.185,
+            description="grasp pose distance from the loop centre (m)",
+        ),
+        "sideways": PortInformation(
+            float,
+            required=False,
+            default_value=0.064,
+            description="grasp pose offset beside the loop plane (m)",
+        ),
+        "shared_loop": PortInformation(
+            np.ndarray, required=False, default_value=np.zeros((0, 3)), description="loop found by a partner"
+        ),
+    }
+    OUTPUT_PORTS = {
+        **_team_out_port(),
+        "loop": PortInformation(
+            np.ndarray, required=True, description="(k, 3) loop in the world ({/shared/loop})"
+        ),
+        "object_cloud": PortInformation(np.ndarray, required=False, description="(n, 3) object cloud (m)"),
+        "edge_owner": PortInformation(dict, required=False, description="agent -> loop edge indices (F)"),
+        "grasp_pose": PortInformation(list[float], required=True, description="[x, y, yaw] to walk to"),
+    }
+
+    def initialise(self) -> None:
+        if self.get_input("views") < 1:
+            raise ValueError("views must be >= 1")
+        frame = self.robot.camera(self.get_input("camera")).capture(segmentation=False)
+        points = frame.deproject()
+        points = points[np.isfinite(points).all(axis=1) & (points[:, 2] > 0.01)]
+        base = self.robot.base_pose()
+        near_self = np.hypot(points[:, 0] - base[0], points[:, 1] - base[1]) < self.get_input("robot_radius")
+        points = voxel_downsample(points[~near_self], self.get_input("voxel"))
+        self._publish(scan=points.tolist())
+        self.feedback_message = f"{len(points)} points shared"
+
+    def update(self) -> Status:
+        team = self._publish()
+        scans = {name: entry for name, entry in team.items() if "scan" in entry}
+        if len(scans) < self.get_input("views"):
+            self.feedback_message = f"waiting for views ({len(scans)}/{self.get_input('views')})"
+            return Status.RUNNING
+        shared = self.get_input("shared_loop")
+        bases = {name: np.asarray(entry["base"], dtype=float) for name, entry in sorted(scans.items())}
+        if shared.shape[0] >= 3 and "object_cloud" in team.get("_scan", {}):
+            loop = shared
+            cloud = np.asarray(team["_scan"]["object_cloud"])
+            owner = team["_scan"]["edge_owner"]
+        else:
+            loop, cloud, owner = self._find_loop(scans, bases)
+            team = dict(team)
+            team["_scan"] = {"object_cloud": cloud.tolist(), "edge_owner": owner}
+            self._set_output("team_out", team)
+        self._set_output("loop", loop)
+        self._set_output("object_cloud", cloud)
+        self._set_output("edge_owner", owner)
+        pose = self._grasp_pose(loop, owner[self.agent_name])
+        self._set_output("grasp_pose", pose)
+        self.feedback_message = f"loop of {len(loop)} vertices; grasp pose {np.round(pose, 3).tolist()}"
+        return Status.SUCCESS
+
+    def _find_loop(self, scans: dict, bases: dict) -> tuple[np.ndarray, np.ndarray, dict]:
+        points = np.concatenate(
+            [np.asarray(entry["scan"], dtype=float).reshape(-1, 3) for entry in scans.values()]
+        )
+        radius = self.get_input("robot_radius")
+        for base in bases.values():
+            points = points[np.hypot(points[:, 0] - base[0], points[:, 1] - base[1]) >= radius]
+        points = voxel_downsample(points, self.get_input("voxel"))
+        clusters = euclidean_clusters(points, self.get_input("cluster_tolerance"), min_size=50)
+        if not clusters:
+            raise RuntimeError("no object in view")
+        cloud = points[clusters[0]]
+        loops = [
+            loop
+            for loop in extract_loops(
+                cloud, hand_width=self.get_input("hand_width"), n_vertices=self.get_input("loop_vertices")
+            )
+            if loop.graspable
+        ]
+        if not loops:
+            raise RuntimeError(f"no graspable loop on the object ({len(cloud)} points)")
+        loop = min(loops, key=lambda candidate: abs(candidate.normal[2])).vertices
+        names = list(bases)
+        assignment = split_loop_edges(
+            loop_geometry(loop), np.array([[b[0], b[1], 0.0] for b in bases.values()]), mode="vertical"
+        )
+        owner = {name: np.flatnonzero(assignment == i).tolist() for i, name in enumerate(names)}
+        return loop, cloud, owner
+
+    def _grasp_pose(self, loop: np.ndarray, my_edges: list[int]) -> list[float]:
+        flat = loop[:, :2]
+        centre = flat.mean(axis=0)
+        axis = np.linalg.svd(flat - centre, full_matrices=False)[2][0]
+        along = (flat - centre) @ axis
+        lateral_axis = np.array([-axis[1], axis[0]])
+        arch = loop[:, 2] > loop[:, 2].min() + 0.03
+        middle = centre + 0.5 * (along.max() + along.min()) * axis
+        if np.any(arch):
+            middle = middle + ((flat[arch] - middle) @ lateral_axis).mean() * lateral_axis
+        midpoints = 0.5 * (flat + np.roll(flat, -1, axis=0))
+        if not my_edges:
+            raise RuntimeError(f"agent {self.agent_name!r} was assigned no loop edges")
+        end = 1.0 if float(((midpoints[my_edges] - middle) @ axis).mean()) > 0 else -1.0
+        facing = -end * axis
+        left = np.array([-facing[1], facing[0]])
+        shift = -1.0 if self._side() == "left" else 1.0
+        position = (
+            middle + end * self.get_input("stand_off") * axis + shift * self.get_input("sideways") * left
+        )
+        return [float(position[0]), float(position[1]), float(np.arctan2(facing[1], facing[0]))]
+
+
+# ------------------------------------------------------------------------------------------------ Walk
+class Walk(_TeamLeaf, register=False):
+    """Walk the base to ``goal`` = [x, y, yaw] along a straight path at <= 0.1 m/s, in the current posture."""
+
+    MAX_SPEED = 0.1
+    INPUT_PORTS = {
+        **_team_port(),
+        "goal": PortInformation(list[float], required=True, description="[x, y, yaw] (m, m, rad)"),
+        "speed": PortInformation(float, required=False, default_value=0.08, description="m/s, <= 0.1"),
+        "yaw_rate": PortInformation(float, required=False, default_value=0.4, description="rad/s"),
+        "tolerance": PortInformation(float, required=False, default_value=0.01, description="arrival (m)"),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+    }
+    OUTPUT_PORTS = {
+        **_team_out_port(),
+        "error": PortInformation(float, required=False, description="distance left to the goal (m)"),
+    }
+
+    def initialise(self) -> None:
+        goal = np.asarray(self.get_input("goal"), dtype=float)
+        if goal.shape != (3,):
+            raise ValueError(f"goal must be [x, y, yaw], got {goal.tolist()}")
+        speed = self.get_input("speed")
+        if not (0 < speed <= self.MAX_SPEED):
+            raise ValueError(f"speed must be in (0, {self.MAX_SPEED}] m/s, got {speed}")
+        self.goal = goal
+        duration = self.robot.follow_base_path([goal], speed, yaw_rate=self.get_input("yaw_rate"))
+        self.deadline = self.clock.now + duration + 3.0
+
+    def update(self) -> Status:
+        self._publish()
+        pose = self.robot.base_pose()
+        error = float(np.hypot(*(pose[:2] - self.goal[:2])))
+        turn = abs((pose[2] - self.goal[2] + np.pi) % (2 * np.pi) - np.pi)
+        self._set_output("error", error)
+        self.feedback_message = f"{error:.3f} m, {turn:.3f} rad to go"
+        if not self.robot.base_moving and error <= self.get_input("tolerance") and turn <= 0.02:
+            return Status.SUCCESS
+        if self.clock.now > self.deadline:
+            raise RuntimeError(f"did not reach the goal: {error:.3f} m off after the path ended")
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID and self.robot is not None:
+            self.robot.stop_base()
+
+
+# --------------------------------------------------------------------------------------------- Entangle
+class Entangle(_TeamLeaf, register=False):
+    """Hook the loop with one arm: the modified RRT of §IV-A/B, then follow the path found.
+
+    Z (the joints the search may move) is this arm's five joints. Nodes are scored by eq. (4) with
+    per-cell weights: ``segment_weights`` per chain segment times ``own_edge_weight`` on the loop edges
+    F assigned to this agent and ``other_edge_weight`` on the partners' edges; partners' chains are
+    penalised (beta) and kept ``partner_margin`` away. The search ends when Algorithm 3 holds between this
+    agent's best node and a partner's published plan (then both plans are agreed), or fails at the node
+    budget. A plateau of the GLI (the seed's single-agent exit) publishes this agent's plan for the
+    partners; with ``agents`` = 1 it ends the search. ``eigen`` (a dict of
+    :meth:`EigenEntanglement.as_dict`) makes the search run in the eigen-entanglement subspace.
+    """
+
+    INPUT_PORTS = {
+        **_team_port(),
+        "loop": PortInformation(np.ndarray, required=True, description="(k, 3) loop (world, m)"),
+        "object_cloud": PortInformation(
+            np.ndarray, required=False, default_value=np.zeros((0, 3)), description="obstacle points (m)"
+        ),
+        "edge_owner": PortInformation(
+            dict, required=False, default_value={}, description="F: agent -> edges"
+        ),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+        "agents": PortInformation(
+            int, required=False, default_value=2, description="agents hooking the loop"
+        ),
+        "eigen": PortInformation(
+            dict, required=False, default_value={}, description="eigen-entanglement basis"
+        ),
+        "max_nodes": PortInformation(int, required=False, default_value=4000, description="search budget"),
+        "nodes_per_tick": PortInformation(
+            int, required=False, default_value=400, description="nodes per tick"
+        ),
+        "segment_weights": PortInformation(
+            list[float], required=False, default_value=[0.2, 1.0, 2.0, 2.0], description="alpha per segment"
+        ),
+        "own_edge_weight": PortInformation(
+            float, required=False, default_value=1.0, description="alpha scale"
+        ),
+        "other_edge_weight": PortInformation(
+            float, required=False, default_value=0.2, description="alpha scale"
+        ),
+        "beta": PortInformation(
+            float, required=False, default_value=1.0, description="partner writhe penalty"
+        ),
+        "zeta": PortInformation(
+            float, required=False, default_value=1.0, description="uneven growth penalty"
+        ),
+        "t_cap": PortInformation(float, required=False, default_value=0.2, description="largest |T_ij|"),
+        "partner_margin": PortInformation(
+            float, required=False, default_value=0.06, description="clearance to partners' chains (m)"
+        ),
+        "max_velocity": PortInformation(float, required=False, default_value=1.0, description="rad/s"),
+    }
+    OUTPUT_PORTS = {
+        **_team_out_port(),
+        "search_nodes": PortInformation(int, required=False, description="nodes of the search tree"),
+        "search_seconds": PortInformation(
+            float, required=False, description="search wall time (s), diagnostics"
+        ),
+        "gli": PortInformation(float, required=False, description="GLI of the chosen configuration"),
+    }
+
+    def initialise(self) -> None:
+        import time
+
+        self._wall = time.perf_counter
+        side = self._side()
+        loop = np.asarray(self.get_input("loop"), dtype=float)
+        fk = ArmChain(self.robot, side)
+        start = self.robot.joint_positions(fk.joint_names)
+        start = np.clip(start, fk.limits[:, 0], fk.limits[:, 1])
+        chain = fk(start)
+        geometry = loop_geometry(loop)
+        inward = chain[0] - chain[1]  # from the hooking shoulder toward the torso
+        sign = 1.0 if float(geometry.normal @ inward) >= 0 else -1.0
+        owner = self.get_input("edge_owner")
+        mine = np.zeros(len(loop), dtype=bool)
+        mine[list(owner.get(self.agent_name, range(len(loop))))] = True
+        edge_weight = np.where(mine, self.get_input("own_edge_weight"), self.get_input("other_edge_weight"))
+        segment_weights = np.asarray(self.get_input("segment_weights"), dtype=float)
+        if segment_weights.shape != (chain.shape[0] - 1,):
+            raise ValueError(f"segment_weights needs {chain.shape[0] - 1} values")
+        team = self._publish()
+        partners = [
+            np.asarray(e["chain"], dtype=float) for e in self._partners(team).values() if "chain" in e
+        ]
+        cloud = np.asarray(self.get_input("object_cloud"), dtype=float).reshape(-1, 3)
+        if len(cloud):
+            cloud = voxel_downsample(cloud, 0.01)
+        self.problem = HookProblem(
+            forward_kinematics=fk,
+            loop=loop,
+            joint_limits=fk.limits,
+            partner_chains=partners,
+            weights=EntanglementWeights(
+                alpha=segment_weights[:, None] * edge_weight[None, :],
+                beta=self.get_input("beta"),
+                zeta=self.get_input("zeta"),
+                t_cap=self.get_input("t_cap"),
+                target_sign=sign,
+            ),
+            segment_radii=np.asarray(ARM_SEGMENT_RADII),
+            obstacle_points=cloud if len(cloud) else None,
+            partner_margin=self.get_input("partner_margin"),
+        )
+        eigen = self.get_input("eigen")
+        subspace = EigenEntanglement.from_dict(eigen) if eigen else None
+        single = self.get_input("agents") <= 1
+        rng = self.rng if self.rng is not None else np.random.default_rng(0)
+        self.search = HookSearch(
+            self.problem,
+            start,
+            rng,
+            secure=None if single else self._secure_with_partners,
+            subspace=subspace,
+            max_nodes=self.get_input("max_nodes"),
+            stop_on_plateau=single,
+        )
+        self.loop = loop
+        self.fk = fk
+        self.side = side
+        self.published = False
+        self.path: list[np.ndarray] = []
+        self.search_seconds = 0.0
+        self.phase = "search"
+        self.deadline = 0.0
+
+    def _partner_plans(self) -> dict[str, np.ndarray]:
+        team = self.get_input("team")
+        return {
+            name: np.asarray(entry["plan_chain"], dtype=float)
+            for name, entry in self._partners(team).items()
+            if "plan_chain" in entry
+        }
+
+    def _secure_with_partners(self, chain: np.ndarray) -> bool:
+        plans = self._partner_plans()
+        if not plans:
+            return False
+        margin = self.get_input("partner_margin")
+        for name, plan in plans.items():
+            if clearance(chain, plan) <= margin:
+                continue
+            if secure_pair(Manipulator(chain, name=self.agent_name), Manipulator(plan, name=name), self.loop):
+                self.secured_with = name
+                return True
+        return False
+
+    def update(self) -> Status:
+        if self.phase == "search":
+            return self._update_search()
+        return self._update_follow()
+
+    def _start_following(self, path: np.ndarray, gli_value: float) -> None:
+        self.path = [np.asarray(q, dtype=float) for q in path[1:]] or [np.asarray(path[-1], dtype=float)]
+        self.phase = "follow"
+        length = float(np.sum(np.abs(np.diff(path, axis=0)).max(axis=1))) if len(path) > 1 else 0.0
+        self.deadline = self.clock.now + length / self.get_input("max_velocity") + 4.0
+        self._set_output("gli", float(gli_value))
+        self._set_output("search_nodes", int(self.search.result().nodes))
+        self._set_output("search_seconds", float(self.search_seconds))
+
+    def _update_search(self) -> Status:
+        team = self._publish()
+        mine = team.get(self.agent_name, {})
+        if mine.get("agreed"):
+            self._start_following(
+                np.asarray(mine["plan_path"], dtype=float), float(mine.get("plan_gli", 0.0))
+            )
+            self.feedback_message = "partner agreed to this plan: following it"
+            return Status.RUNNING
+        began = self._wall()
+        self.search.step(self.get_input("nodes_per_tick"))
+        self.search_seconds += self._wall() - began
+        result = None
+        if self.search.found_secure:
+            result = self.search.result()
+            team = {k: dict(v) for k, v in self.get_input("team").items()}
+            team[self.agent_name].update(
+                plan_chain=result.chain.tolist(),
+                plan_path=result.path.tolist(),
+                plan_gli=result.gli,
+                agreed=True,
+            )
+            team[self.secured_with]["agreed"] = True
+            self._set_output("team_out", team)
+            self._start_following(result.path, result.gli)
+            self.feedback_message = (
+                f"secure with {self.secured_with} after {result.nodes} nodes, GLI {result.gli:.3f}"
+            )
+            return Status.RUNNING
+        if self.search.plateaued and not self.published:
+            result = self.search.result()
+            self._publish(
+                plan_chain=result.chain.tolist(), plan_path=result.path.tolist(), plan_gli=result.gli
+            )
+            self.published = True
+        if self.search.finished:
+            result = self.search.result()
+            if self.get_input("agents") <= 1 and result.found:
+                self._start_following(result.path, result.gli)
+                return Status.RUNNING
+            raise RuntimeError(
+                f"no secure entanglement within {result.nodes} nodes (best GLI {result.gli:.3f}, "
+                f"virtually linked: {result.found})"
+            )
+        self.feedback_message = (
+            f"searching: {len(self.search.configs)} nodes, best GLI {self.search.glis[self.search.best]:.3f}"
+        )
+        return Status.RUNNING
+
+    def _update_follow(self) -> Status:
+        self._publish()
+        target = self.path[0]
+        self.robot.set_arm_targets(self.side, target, max_velocity=self.get_input("max_velocity"))
+        current = self.robot.joint_positions(self.fk.joint_names)
+        error = float(np.max(np.abs(current - np.clip(target, self.fk.limits[:, 0], self.fk.limits[:, 1]))))
+        last = len(self.path) == 1
+        if error < (0.02 if last else 0.05):
+            if last:
+                speed = float(np.max(np.abs(self.robot.joint_states(self.fk.joint_names).velocities)))
+                if speed < 0.05:
+                    self.feedback_message = "hooked"
+                    return Status.SUCCESS
+            else:
+                self.path.pop(0)
+        if self.clock.now > self.deadline:
+            raise RuntimeError(f"arm did not follow the path (joint error {error:.3f} rad)")
+        self.feedback_message = f"following: {len(self.path)} waypoints left, error {error:.3f} rad"
+        return Status.RUNNING
+
+
+# ------------------------------------------------------------------------------------------ SecureCheck
+class SecureCheck(_TeamLeaf, register=False):
+    """Algorithm 3 on the measured chains of this agent and its partners; SUCCESS only when secure.
+
+    RUNNING while partners' chains are missing or older than ``max_age``, or while not secure; FAILURE
+    after ``timeout`` sim seconds with the last reason.
+    """
+
+    INPUT_PORTS = {
+        **_team_port(),
+        "loop": PortInformation(np.ndarray, required=True, description="(k, 3) loop (world, m)"),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+        "agents": PortInformation(
+            int, required=False, default_value=2, description="agents hooking the loop"
+        ),
+        "timeout": PortInformation(float, required=False, default_value=5.0, description="sim seconds"),
+        "max_age": PortInformation(float, required=False, default_value=0.2, description="chain age (s)"),
+    }
+    OUTPUT_PORTS = {
+        **_team_out_port(),
+        "secure": PortInformation(bool, required=False, description="the verdict"),
+        "reason": PortInformation(str, required=False, description="why"),
+    }
+
+    def initialise(self) -> None:
+        self.deadline = self.clock.now + self.get_input("timeout")
+        self.last_reason = "no verdict yet"
+
+    def update(self) -> Status:
+        team = self._publish()
+        partners = self._partners(team, self.get_input("max_age"))
+        needed = self.get_input("agents") - 1
+        if len(partners) >= needed:
+            chains = [np.asarray(team[self.agent_name]["chain"], dtype=float)]
+            names = [self.agent_name]
+            for name, entry in sorted(partners.items()):
+                chains.append(np.asarray(entry["chain"], dtype=float))
+                names.append(name)
+            verdict = secure_entanglement(
+                [Manipulator(c, name=n) for c, n in zip(chains, names, strict=True)], self.get_input("loop")
+            )
+            self.last_reason = verdict.reason
+            self._set_output("secure", bool(verdict.secure))
+            self._set_output("reason", verdict.reason)
+            if verdict.secure:
+                self._publish(secure_at=float(self.clock.now))
+                self.feedback_message = f"secure: {verdict.reason}"
+                return Status.SUCCESS
+        else:
+            self.last_reason = f"waiting for {needed - len(partners)} partner chain(s)"
+        if self.clock.now > self.deadline:
+            raise RuntimeError(f"not secure: {self.last_reason}")
+        self.feedback_message = self.last_reason
+        return Status.RUNNING
+
+
+# ------------------------------------------------------------------------------------------------- Lift
+class Lift(_TeamLeaf, register=False):
+    """Stand up (torso to the ``posture`` height) over ``duration`` s keeping the arm targets: the basket rises."""
+
+    INPUT_PORTS = {
+        **_team_port(),
+        "posture": PortInformation(str, required=False, default_value="stand", description="stand or crouch"),
+        "duration": PortInformation(float, required=False, default_value=1.5, description="s"),
+        "settle": PortInformation(float, required=False, default_value=0.5, description="s to hold after"),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+    }
+    OUTPUT_PORTS = {**_team_out_port()}
+
+    def initialise(self) -> None:
+        duration = self.robot.set_posture(self.get_input("posture"), self.get_input("duration"))
+        self.until = self.clock.now + duration + self.get_input("settle")
+
+    def update(self) -> Status:
+        self._publish()
+        if self.robot.posture_busy or self.clock.now < self.until - 1e-9:
+            self.feedback_message = f"torso at {self.robot.torso_height:.3f} m"
+            return Status.RUNNING
+        return Status.SUCCESS
+
+
+# -------------------------------------------------------------------------------------------- Transport
+class Transport(_TeamLeaf, register=False):
+    """Walk the formation's centre to ``goal`` = [x, y]: one shared trapezoidal profile plus distance feedback.
+
+    Every agent starts in the same tick (wrap it in a Sync start), takes the team's centre and the
+    distances to its partners from the team entries, and commands its base velocity each tick from
+    :func:`skills.control.formation.formation_velocity`. The heading is held.
+    """
+
+    INPUT_PORTS = {
+        **_team_port(),
+        "goal": PortInformation(list[float], required=True, description="[x, y] of the team centre (m)"),
+        "speed": PortInformation(float, required=False, default_value=0.1, description="cruise m/s"),
+        "acceleration": PortInformation(float, required=False, default_value=0.1, description="m/s^2"),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+    }
+    OUTPUT_PORTS = {
+        **_team_out_port(),
+        "formation_error": PortInformation(float, required=False, description="largest distance error (m)"),
+    }
+
+    def initialise(self) -> None:
+        goal = np.asarray(self.get_input("goal"), dtype=float)
+        if goal.shape != (2,):
+            raise ValueError(f"goal must be [x, y], got {goal.tolist()}")
+        team = self.get_input("team")
+        partners = self._partners(team)
+        pose = self.robot.base_pose()
+        self.start = pose[:2].copy()
+        self.heading = float(pose[2])
+        self.partner_names = sorted(partners)
+        positions = [np.asarray(partners[n]["base"][:2], dtype=float) for n in self.partner_names]
+        centre = np.mean([self.start, *positions], axis=0)
+        offset = goal - centre
+        distance = float(np.linalg.norm(offset))
+        self.direction = offset / distance if distance > 1e-9 else np.array([1.0, 0.0])
+        self.profile = TrapezoidProfile(distance, self.get_input("speed"), self.get_input("acceleration"))
+        self.distances = np.array([np.linalg.norm(p - self.start) for p in positions])
+        self.started = float(self.clock.now)
+        self.worst = 0.0
+
+    def update(self) -> Status:
+        team = self._publish()
+        elapsed = float(self.clock.now) - self.started
+        pose = self.robot.base_pose()
+        partners = [np.asarray(team[n]["base"][:2], dtype=float) for n in self.partner_names]
+        error = max(
+            (abs(np.linalg.norm(p - pose[:2]) - d) for p, d in zip(partners, self.distances, strict=True)),
+            default=0.0,
+        )
+        self.worst = max(self.worst, float(error))
+        self._set_output("formation_error", self.worst)
+        if elapsed >= self.profile.duration:
+            self.robot.stop_base()
+            self.feedback_message = f"arrived; worst formation error {self.worst * 1000:.1f} mm"
+            return Status.SUCCESS
+        velocity = formation_velocity(
+            self.profile,
+            self.direction,
+            elapsed,
+            self.start,
+            pose[:2],
+            partners,
+            self.distances,
+            FormationGains(),
+        )
+        turn = (self.heading - pose[2] + np.pi) % (2 * np.pi) - np.pi
+        self.robot.set_base_velocity(float(velocity[0]), float(velocity[1]), 2.0 * float(turn))
+        self.feedback_message = f"{self.profile.position(elapsed):.2f}/{self.profile.distance:.2f} m"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if self.robot is not None:
+            self.robot.stop_base()
+
+
+# ---------------------------------------------------------------------------------------------- Release
+class Release(_TeamLeaf, register=False):
+    """(Tag ``ReleaseHook``: pick-and-place owns ``Release``.) Set the object down and let go: crouch, slide the forearm out along its own axis, lower the arm,
+    step back.
+
+    The withdrawal moves the base along the forearm's measured axis (tip -> elbow), so the arm leaves the
+    loop the way it points rather than sweeping across it (which drags the basket, design §7).
+    """
+
+    TAG = "ReleaseHook"
+
+    INPUT_PORTS = {
+        **_team_port(),
+        "posture": PortInformation(
+            str, required=False, default_value="crouch", description="set-down posture"
+        ),
+        "duration": PortInformation(float, required=False, default_value=1.5, description="s to crouch"),
+        "withdraw": PortInformation(
+            float, required=False, default_value=0.14, description="m along the forearm"
+        ),
+        "step_back": PortInformation(float, required=False, default_value=0.15, description="m backwards"),
+        "speed": PortInformation(float, required=False, default_value=0.06, description="m/s"),
+        "rest_arm": PortInformation(
+            list[float],
+            required=False,
+            default_value=[1.45, 0.12, -1.2, -0.45, 0.0],
+            description="arm pose after withdrawal (left-arm signs; mirrored for the right arm)",
+        ),
+        "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
+    }
+    OUTPUT_PORTS = {**_team_out_port()}
+
+    def initialise(self) -> None:
+        self.robot.set_posture(self.get_input("posture"), self.get_input("duration"))
+        self.phase = "crouch"
+        self.until = self.clock.now + self.get_input("duration") + 0.5
+
+    def update(self) -> Status:
+        self._publish()
+        now = self.clock.now
+        if self.phase == "crouch":
+            if self.robot.posture_busy or now < self.until:
+                return Status.RUNNING
+            chain = self.robot.skeleton()[f"{self._side()}_arm"]
+            axis = chain[2][:2] - chain[-1][:2]  # hand tip -> elbow: back along the forearm
+            if np.linalg.norm(axis) < 1e-6:
+                raise RuntimeError("the forearm points straight down: no axis to withdraw along")
+            axis = axis / np.linalg.norm(axis)
+            pose = self.robot.base_pose()
+            target = [
+                pose[0] + self.get_input("withdraw") * axis[0],
+                pose[1] + self.get_input("withdraw") * axis[1],
+                pose[2],
+            ]
+            duration = self.robot.follow_base_path([target], self.get_input("speed"))
+            self.phase, self.until = "withdraw", now + duration + 0.3
+            return Status.RUNNING
+        if self.phase == "withdraw":
+            if self.robot.base_moving or now < self.until:
+                return Status.RUNNING
+            rest = np.asarray(self.get_input("rest_arm"), dtype=float)
+            if self._side() == "right":
+                rest = rest * np.array([1.0, -1.0, -1.0, -1.0, 1.0])
+            self.robot.set_arm_targets(self._side(), rest, max_velocity=1.0)
+            self.phase, self.until = "lower", now + 1.5
+            return Status.RUNNING
+        if self.phase == "lower":
+            if now < self.until:
+                return Status.RUNNING
+            pose = self.robot.base_pose()
+            back = self.get_input("step_back")
+            target = [pose[0] - back * np.cos(pose[2]), pose[1] - back * np.sin(pose[2]), pose[2]]
+            duration = self.robot.follow_base_path([target], self.get_input("speed"))
+            self.phase, self.until = "back", now + duration + 0.2
+            return Status.RUNNING
+        if self.robot.base_moving or now < self.until:
+            return Status.RUNNING
+        self.feedback_message = "released"
+        return Status.SUCCESS
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID and self.robot is not None:
+            self.robot.stop_base()
+
+
+BASKET_LEAVES: list[type] = [Scan, Walk, Entangle, SecureCheck, Lift, Transport, Release]
