@@ -232,7 +232,9 @@ class Runner:
             for built in self.trees:
                 built.errors.clear()
         self.tick_count += 1
-        if self._physics:
+        if len(self.ended) == len(self.trees):
+            pass  # the run ends at this tick's time: nothing is left to simulate
+        elif self._physics:
             self.world.step(self.scenario.world.steps_per_tick)
             self.clock.sync_to(self.world.step_count)
             self.world.capture_frame_if_due()

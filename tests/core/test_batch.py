@@ -32,7 +32,7 @@ def test_local_batch_over_a_grid_counts_successes_and_reasons(tmp_path, capsys):
     assert len(rows) == 8 and {r["seed"] for r in rows} == {0, 1, 2, 3}
     by_work = {w: [r for r in rows if r["params"]["agents.bob.blackboard.work_s"] == w] for w in (0.5, 20.0)}
     assert all(r["success"] for r in by_work[0.5])
-    assert all(r["sim_time"] == pytest.approx(3.15) for r in by_work[0.5])
+    assert all(r["sim_time"] == pytest.approx(3.10) for r in by_work[0.5])  # the tick in which both ended
     # bob's 20 s of work exceeds alice's 10 s barrier timeout: every such episode fails the same way
     assert {r["failure"] for r in by_work[20.0]} == {"failed: party/Sync[done] (barrier broken: timeout)"}
     for row in rows:
