@@ -61,6 +61,7 @@ from skills.topology.complex_delaunay import (
     complement_regions,
 )
 from skills.topology.loops_shortest import (
+    AnnotatedGraph,
     Candidate,
     graph_from_edges,
     greedy_basis,
@@ -353,15 +354,11 @@ def extract_loops_detailed(
     t0 = time.perf_counter()
     edges = cx.edges[edge_in]
     lengths = cx.edge_lengths[edge_in]
-    keys = cx.edge_keys[edge_in]
     n = cx.n_points
-
-    def edge_id(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        lo, hi = np.minimum(u, v).astype(np.int64), np.maximum(u, v).astype(np.int64)
-        return np.searchsorted(keys, lo * n + hi)
 
     words_k = ann_k.words
     combined = np.concatenate([ann_k.edge_annotation, filled_annotation], axis=1)
+    annotated = AnnotatedGraph.build(n, edges, lengths, combined, words_k)
     graph = graph_from_edges(n, edges, lengths)
     candidates: list[Candidate] = []
     selected: list[tuple[Candidate, bool]] = []
@@ -386,7 +383,7 @@ def extract_loops_detailed(
                 for s in batch:
                     trees_by_source[int(s)] = trees
                     used_sources.add(int(s))
-                candidates.extend(per_source_bases(trees, edges, lengths, combined, edge_id, words_k))
+                candidates.extend(per_source_bases(trees, annotated))
 
         run_sources(initial)
         while True:  # a source in every component that carries homology

@@ -56,13 +56,12 @@ def shortest_path_trees(graph: csr_matrix, sources: np.ndarray) -> SourceTrees:
     return SourceTrees(sources=np.asarray(sources), dist=np.atleast_2d(dist), pred=np.atleast_2d(pred))
 
 
-def _tree_path_classes(pred: np.ndarray, source: int, parent_edge: np.ndarray, words: list[np.ndarray]):
+def _tree_path_classes(pred: np.ndarray, source: int, parent_words: list[np.ndarray]) -> list[np.ndarray]:
     """Per word, the XOR of edge annotations from every vertex up to the root (pointer doubling)."""
     n = pred.shape[0]
-    reachable = pred >= 0
-    parent = np.where(reachable, pred, np.arange(n))
+    parent = np.where(pred >= 0, pred, np.arange(n))
     parent[source] = source
-    acc = [np.where(reachable, w[parent_edge], np.uint64(0)) for w in words]
+    acc = [w.copy() for w in parent_words]
     while True:
         grand = parent[parent]
         if np.array_equal(grand, parent):
@@ -72,43 +71,80 @@ def _tree_path_classes(pred: np.ndarray, source: int, parent_edge: np.ndarray, w
         parent = grand
 
 
-def per_source_bases(
-    trees: SourceTrees,
-    edges: np.ndarray,
-    lengths: np.ndarray,
-    annotation: np.ndarray,
-    edge_id,
-    independence_words: int,
-) -> list[Candidate]:
+@dataclass(frozen=True)
+class AnnotatedGraph:
+    """Graph edges with Z2 classes, prepared for candidate generation.
+
+    Attributes:
+        n_points: number of vertex ids.
+        edges: (E, 2) vertex ids, ascending within a row.
+        lengths: (E,) metres.
+        words: per annotation word, an (E,) uint64 column.
+        independence_words: the first this many words decide independence; the rest ride along.
+        nonzero_keys: sorted ``u * n_points + v`` of the edges with a nonzero annotation (few: a cut).
+        nonzero_words: per word, the annotation of those edges in ``nonzero_keys`` order.
+    """
+
+    n_points: int
+    edges: np.ndarray
+    lengths: np.ndarray
+    words: list[np.ndarray]
+    independence_words: int
+    nonzero_keys: np.ndarray
+    nonzero_words: list[np.ndarray]
+
+    @classmethod
+    def build(
+        cls,
+        n_points: int,
+        edges: np.ndarray,
+        lengths: np.ndarray,
+        annotation: np.ndarray,
+        independence_words: int,
+    ) -> AnnotatedGraph:
+        """From (E, W) packed annotations."""
+        words = [np.ascontiguousarray(annotation[:, w]) for w in range(annotation.shape[1])]
+        nonzero = np.flatnonzero(np.any(annotation != 0, axis=1))
+        keys = edges[nonzero, 0].astype(np.int64) * n_points + edges[nonzero, 1]
+        order = np.argsort(keys)
+        return cls(
+            n_points=n_points,
+            edges=edges,
+            lengths=lengths,
+            words=words,
+            independence_words=independence_words,
+            nonzero_keys=keys[order],
+            nonzero_words=[w[nonzero[order]] for w in words],
+        )
+
+    def parent_words(self, pred: np.ndarray) -> list[np.ndarray]:
+        """Per word, the annotation of the edge from each vertex to its tree parent (0 at roots)."""
+        out = [np.zeros(len(pred), dtype=np.uint64) for _ in self.words]
+        kids = np.flatnonzero(pred >= 0)
+        if len(self.nonzero_keys) == 0 or len(kids) == 0:
+            return out
+        parents = pred[kids]
+        keys = np.minimum(parents, kids).astype(np.int64) * self.n_points + np.maximum(parents, kids)
+        pos = np.minimum(np.searchsorted(self.nonzero_keys, keys), len(self.nonzero_keys) - 1)
+        hit = self.nonzero_keys[pos] == keys
+        for column, values in zip(out, self.nonzero_words, strict=True):
+            column[kids[hit]] = values[pos[hit]]
+        return out
+
+
+def per_source_bases(trees: SourceTrees, graph: AnnotatedGraph) -> list[Candidate]:
     """Greedy basis of each source's candidates.
 
     Args:
         trees: shortest-path trees.
-        edges: (E, 2) vertex ids of the graph edges.
-        lengths: (E,) metres.
-        annotation: (E, W) uint64 classes; the first ``independence_words`` words decide independence, the
-            rest ride along (e.g. the class in a filled complex).
-        edge_id: callable mapping vertex-id arrays (u, v) to edge ids.
-        independence_words: see above.
+        graph: the annotated graph the trees were grown on.
 
     Returns:
         Candidates of all per-source greedy bases.
     """
     out: list[Candidate] = []
-    words = [np.ascontiguousarray(annotation[:, w]) for w in range(annotation.shape[1])]
     for row, source in enumerate(trees.sources):
-        out.extend(
-            _source_basis(
-                int(source),
-                trees.dist[row],
-                trees.pred[row],
-                edges,
-                lengths,
-                words,
-                edge_id,
-                independence_words,
-            )
-        )
+        out.extend(_source_basis(int(source), trees.dist[row], trees.pred[row], graph))
     return out
 
 
@@ -131,13 +167,11 @@ def _greedy_by_argmin(cls: np.ndarray, length: np.ndarray, max_rank: int = 6) ->
         span = np.concatenate([span, span ^ cls[j]])
 
 
-def _source_basis(source, dist, pred, edges, lengths, words, edge_id, independence_words) -> list[Candidate]:
-    """Greedy basis of one source's candidates (see :func:`per_source_bases`); ``words`` per-word columns."""
-    u, v = edges[:, 0], edges[:, 1]
-    parent_edge = np.zeros(len(pred), dtype=np.int64)
-    kids = np.flatnonzero(pred >= 0)
-    parent_edge[kids] = edge_id(pred[kids], kids)
-    path_cls = _tree_path_classes(pred, source, parent_edge, words)
+def _source_basis(source: int, dist: np.ndarray, pred: np.ndarray, graph: AnnotatedGraph) -> list[Candidate]:
+    """Greedy basis of one source's candidates (see :func:`per_source_bases`)."""
+    u, v = graph.edges[:, 0], graph.edges[:, 1]
+    lengths, words, independence_words = graph.lengths, graph.words, graph.independence_words
+    path_cls = _tree_path_classes(pred, source, graph.parent_words(pred))
     pu, pv = pred[u], pred[v]
     reach = pred >= 0
     reach[source] = True
