@@ -1,0 +1,1 @@
+"""Sphere perception: HSV segmentation, deprojection, algebraic sphere fit, Kalman tracks, fusion."""
