@@ -35,7 +35,9 @@ def main() -> None:
     parser.add_argument("--scenario", default=os.path.join(ROOT, "trees", "examples", "panda_reach.yaml"))
     parser.add_argument("--episodes", type=int, default=24)
     args = parser.parse_args()
-    print(f"scenario {os.path.relpath(args.scenario, ROOT)}, {args.episodes} episodes, {os.cpu_count()} cores")
+    print(
+        f"scenario {os.path.relpath(args.scenario, ROOT)}, {args.episodes} episodes, {os.cpu_count()} cores"
+    )
     print(f"{'backend':<22}{'seconds':>9}{'episodes/min':>14}{'speed-up':>10}{'successes':>11}")
     with tempfile.TemporaryDirectory() as workdir:
         base = None

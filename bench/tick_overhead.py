@@ -37,7 +37,9 @@ def bare_binary(depth: int, path: str = "r") -> py_trees.behaviour.Behaviour:
             return py_trees.behaviours.Running(name=path)
         return py_trees.behaviours.Success(name=path)
     return py_trees.composites.Sequence(
-        name=path, memory=False, children=[bare_binary(depth - 1, path + "0"), bare_binary(depth - 1, path + "1")]
+        name=path,
+        memory=False,
+        children=[bare_binary(depth - 1, path + "0"), bare_binary(depth - 1, path + "1")],
     )
 
 
@@ -49,8 +51,12 @@ def yaml_sequence(n: int) -> dict:
 def yaml_binary(depth: int, path: str = "r") -> dict | str:
     if depth == 0:
         return "Running" if set(path[1:]) <= {"1"} else "Succeed"
-    return {"Sequence": {"memory": False, "children": [yaml_binary(depth - 1, path + "0"),
-                                                        yaml_binary(depth - 1, path + "1")]}}
+    return {
+        "Sequence": {
+            "memory": False,
+            "children": [yaml_binary(depth - 1, path + "0"), yaml_binary(depth - 1, path + "1")],
+        }
+    }
 
 
 def count_nodes(root: py_trees.behaviour.Behaviour) -> int:
@@ -70,8 +76,9 @@ def time_bare(root: py_trees.behaviour.Behaviour, ticks: int) -> float:
 def time_ours(tree: dict | str, ticks: int, trace: bool, workdir: str) -> tuple[float, int]:
     scenario_path = os.path.join(workdir, "bench.yaml")
     with open(scenario_path, "w") as handle:
-        yaml.safe_dump({"world": {"scene": "none", "max_sim_time": 1.0e9}, "agents": {"bench": {"tree": tree}}},
-                       handle)
+        yaml.safe_dump(
+            {"world": {"scene": "none", "max_sim_time": 1.0e9}, "agents": {"bench": {"tree": tree}}}, handle
+        )
     scenario = Loader(default_registry(), check_world=False).load_scenario(scenario_path)
     runner = Runner(scenario, trace_path=os.path.join(workdir, "trace.jsonl") if trace else None)
     runner.setup()
@@ -90,9 +97,13 @@ def main() -> None:
     parser.add_argument("--ticks", type=int, default=300)
     parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args()
-    shapes = [("sequence-100", bare_sequence(100), yaml_sequence(100), 1.0),
-              ("binary-2047", bare_binary(10), yaml_binary(10), 0.1)]
-    print(f"{'shape':<14}{'nodes':>7}{'bare us/node':>15}{'ours off':>12}{'ratio':>8}{'ours on':>12}{'ratio':>8}")
+    shapes = [
+        ("sequence-100", bare_sequence(100), yaml_sequence(100), 1.0),
+        ("binary-2047", bare_binary(10), yaml_binary(10), 0.1),
+    ]
+    print(
+        f"{'shape':<14}{'nodes':>7}{'bare us/node':>15}{'ours off':>12}{'ratio':>8}{'ours on':>12}{'ratio':>8}"
+    )
     with tempfile.TemporaryDirectory() as workdir:
         for name, bare_root, tree, scale in shapes:
             ticks = max(10, int(args.ticks * scale))
@@ -106,7 +117,9 @@ def main() -> None:
                 off.append(t_off / nodes)
                 on.append(t_on / nodes)
             b, o, n = statistics.median(bare), statistics.median(off), statistics.median(on)
-            print(f"{name:<14}{nodes:>7}{b * 1e6:>15.3f}{o * 1e6:>12.3f}{o / b:>8.3f}{n * 1e6:>12.3f}{n / b:>8.3f}")
+            print(
+                f"{name:<14}{nodes:>7}{b * 1e6:>15.3f}{o * 1e6:>12.3f}{o / b:>8.3f}{n * 1e6:>12.3f}{n / b:>8.3f}"
+            )
     print("goal: ratio <= 1.05 with the trace off, <= 1.3 with the trace on")
 
 

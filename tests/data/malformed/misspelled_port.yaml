@@ -1,9 +1,9 @@
 # A misspelled input port.
-# expect: 9:14 unknown port 'heigth' for 'Lift'
-# path: misspelled_port/seq/Lift
+# expect: 9:14 unknown port 'heigth' for 'Heft'
+# path: misspelled_port/seq/Heft
 # hint: did you mean 'height'
 Sequence:
   name: seq
   memory: true
   children:
-    - Lift: {heigth: 0.15}
+    - Heft: {heigth: 0.15}

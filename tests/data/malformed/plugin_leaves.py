@@ -12,7 +12,7 @@ from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, PortInformation
 
 
-class GripMode(str, enum.Enum):
+class GrabMode(str, enum.Enum):
     """How a gripper closes."""
 
     OPEN = "open"
@@ -20,8 +20,8 @@ class GripMode(str, enum.Enum):
     PINCH = "pinch"
 
 
-class Lift(BehaviourWithPorts, register=False):
-    """Lift the held object by `height` metres."""
+class Heft(BehaviourWithPorts, register=False):
+    """Heft the held object by `height` metres."""
 
     INPUT_PORTS = {
         "height": PortInformation(float, required=True, description="metres"),
@@ -33,8 +33,8 @@ class Lift(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-class Walk(BehaviourWithPorts, register=False):
-    """Walk to a planar goal."""
+class Pace(BehaviourWithPorts, register=False):
+    """Pace to a planar goal."""
 
     INPUT_PORTS = {
         "goal": PortInformation(
@@ -50,11 +50,11 @@ class Walk(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-class Grip(BehaviourWithPorts, register=False):
+class Grab(BehaviourWithPorts, register=False):
     """Close the gripper in a given mode."""
 
     INPUT_PORTS = {
-        "mode": PortInformation(GripMode, required=True, description="open | close | pinch"),
+        "mode": PortInformation(GrabMode, required=True, description="open | close | pinch"),
         "force": PortInformation(int, required=False, default_value=10, description="newtons"),
         "verify": PortInformation(bool, required=False, default_value=True, description="check the grasp"),
     }
@@ -64,4 +64,4 @@ class Grip(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-LEAVES = [Lift, Walk, Grip]
+LEAVES = [Heft, Pace, Grab]
