@@ -358,7 +358,7 @@ def extract_loops_detailed(
 
     words_k = ann_k.words
     combined = np.concatenate([ann_k.edge_annotation, filled_annotation], axis=1)
-    annotated = AnnotatedGraph.build(n, edges, lengths, combined, words_k)
+    annotated = AnnotatedGraph.build(n, edges, lengths, combined, words_k, ann_k.beta1)
     graph = graph_from_edges(n, edges, lengths)
     candidates: list[Candidate] = []
     selected: list[tuple[Candidate, bool]] = []
@@ -395,15 +395,20 @@ def extract_loops_detailed(
         def select() -> list[tuple[Candidate, bool]]:
             ordered = sorted(candidates, key=lambda c: (c.length, c.source, c.edge))
             through_pool = [c for c in ordered if np.any(c.cls[words_k:] != 0)]
-            through = [through_pool[i] for i in greedy_basis([c.cls[words_k:] for c in through_pool])]
+            through_ids = greedy_basis((c.cls[words_k:] for c in through_pool), max_rank=beta1_filled)
+            through = [through_pool[i] for i in through_ids]
             start = [c.cls[:words_k] for c in through]
-            bars = [ordered[i] for i in greedy_basis([c.cls[:words_k] for c in ordered], start=start)]
+            bar_ids = greedy_basis((c.cls[:words_k] for c in ordered), start=start, max_rank=ann_k.beta1)
+            bars = [ordered[i] for i in bar_ids]
             return [(c, True) for c in through] + [(c, False) for c in bars]
 
         selected = select()
+        refine_budget = 4 * n_sources  # new sources per round, loops in selection order (through-hole first)
         for _ in range(0 if all_sources else refine_rounds):
-            extra_sources = []
+            extra_sources: list[int] = []
             for cand, _through in selected:
+                if len(extra_sources) >= refine_budget:
+                    break
                 ids = loop_vertices(trees_by_source[cand.source], cand.source, *edges[cand.edge])
                 extra_sources.extend(
                     int(x) for x in ids[np.linspace(0, len(ids) - 1, 4, endpoint=False).astype(int)]

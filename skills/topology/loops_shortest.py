@@ -17,6 +17,7 @@ particular with every vertex as a source.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +82,7 @@ class AnnotatedGraph:
         lengths: (E,) metres.
         words: per annotation word, an (E,) uint64 column.
         independence_words: the first this many words decide independence; the rest ride along.
+        rank: dimension of the space the independence words live in (beta1); greedy stops there.
         nonzero_keys: sorted ``u * n_points + v`` of the edges with a nonzero annotation (few: a cut).
         nonzero_words: per word, the annotation of those edges in ``nonzero_keys`` order.
     """
@@ -90,6 +92,7 @@ class AnnotatedGraph:
     lengths: np.ndarray
     words: list[np.ndarray]
     independence_words: int
+    rank: int
     nonzero_keys: np.ndarray
     nonzero_words: list[np.ndarray]
 
@@ -101,8 +104,9 @@ class AnnotatedGraph:
         lengths: np.ndarray,
         annotation: np.ndarray,
         independence_words: int,
+        rank: int,
     ) -> AnnotatedGraph:
-        """From (E, W) packed annotations."""
+        """From (E, W) packed annotations; ``rank`` is beta1."""
         words = [np.ascontiguousarray(annotation[:, w]) for w in range(annotation.shape[1])]
         nonzero = np.flatnonzero(np.any(annotation != 0, axis=1))
         keys = edges[nonzero, 0].astype(np.int64) * n_points + edges[nonzero, 1]
@@ -113,6 +117,7 @@ class AnnotatedGraph:
             lengths=lengths,
             words=words,
             independence_words=independence_words,
+            rank=rank,
             nonzero_keys=keys[order],
             nonzero_words=[w[nonzero[order]] for w in words],
         )
@@ -208,7 +213,7 @@ def _source_basis(source: int, dist: np.ndarray, pred: np.ndarray, graph: Annota
     )
     _, first = np.unique(key, return_index=True)
     first.sort()
-    chosen = greedy_basis([cls[i, :independence_words] for i in first])
+    chosen = greedy_basis((cls[i, :independence_words] for i in first), max_rank=graph.rank)
     return [
         Candidate(source=source, edge=int(ids[first[k]]), length=float(length[first[k]]), cls=cls[first[k]])
         for k in chosen
@@ -220,12 +225,15 @@ def class_to_int(cls: np.ndarray) -> int:
     return int.from_bytes(np.ascontiguousarray(cls, dtype=np.uint64).tobytes(), "little")
 
 
-def greedy_basis(classes: list[np.ndarray], start: list[np.ndarray] | None = None) -> list[int]:
+def greedy_basis(
+    classes: Iterable[np.ndarray], start: Iterable[np.ndarray] = (), max_rank: int | None = None
+) -> list[int]:
     """Indices of the classes, in the given order, that are independent of the earlier ones over Z2.
 
     Args:
-        classes: uint64 word vectors, already sorted by preference.
+        classes: uint64 word vectors, already sorted by preference (consumed lazily).
         start: classes the basis already contains (not returned).
+        max_rank: stop once the basis (including ``start``) has this many elements.
 
     Returns:
         Indices into ``classes``.
@@ -241,9 +249,15 @@ def greedy_basis(classes: list[np.ndarray], start: list[np.ndarray] | None = Non
             value ^= pivots[top]
         return False
 
-    for cls in start or []:
+    for cls in start:
         insert(class_to_int(cls))
-    return [i for i, cls in enumerate(classes) if insert(class_to_int(cls))]
+    chosen: list[int] = []
+    for i, cls in enumerate(classes):
+        if max_rank is not None and len(pivots) >= max_rank:
+            break
+        if insert(class_to_int(cls)):
+            chosen.append(i)
+    return chosen
 
 
 def loop_vertices(trees: SourceTrees, source: int, u: int, v: int) -> np.ndarray:

@@ -456,3 +456,19 @@ def test_tabulated_complex_matches_scipy_delaunay():
         cx.tet_weights,
         [max(np.linalg.norm(points[a] - points[b]) for a, b in combinations(s, 2)) for s in cx.tet_vertices],
     )
+
+
+def test_many_sampling_holes_multiword_annotation_is_a_basis():
+    """A too-small d leaves over 64 sampling holes (two annotation words); still an exact Z2 basis."""
+    rng = np.random.default_rng(7)
+    points = torus_points(1300, rng)
+    spacing = np.median(np.sort(np.linalg.norm(points[:, None] - points[None], axis=2), axis=1)[:, 1])
+    d = 3.0 * spacing
+    edge_index, d1, d2 = boundary_columns(points, d)
+    rank2 = z2_rank(d2)
+    beta1_reference = len(d1) - z2_rank(d1) - rank2
+    assert beta1_reference > 64
+    result = extract_loops_detailed(points, edge_length=d, hand_width=0.0)
+    assert result.beta1 == len(result.loops) == beta1_reference
+    chains = [loop_chain(loop.point_indices, edge_index) for loop in result.loops]
+    assert z2_rank(d2 + chains) == rank2 + beta1_reference
