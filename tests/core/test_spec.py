@@ -111,19 +111,19 @@ def test_leaf_literals_are_converted_at_load_time(write, registry):
         Sequence:
           memory: true
           children:
-            - Lift: {height: 1}
-            - Walk: {goal: [1, 2], waypoints: [0, 0.5]}
-            - Grip: {mode: pinch, force: 12.0, verify: false}
+            - Heft: {height: 1}
+            - Pace: {goal: [1, 2], waypoints: [0, 0.5]}
+            - Grab: {mode: pinch, force: 12.0, verify: false}
             - Repeat: {num_success: 2.0, child: Succeed}
         """
         }
     )
     (agent,) = load(registry, path)
-    lift = node_at(agent.root, "t/Sequence/Lift")
+    lift = node_at(agent.root, "t/Sequence/Heft")
     assert lift.ports == {"height": Const(1.0)} and type(lift.ports["height"].value) is float
-    walk = node_at(agent.root, "t/Sequence/Walk")
+    walk = node_at(agent.root, "t/Sequence/Pace")
     assert walk.ports["goal"] == Const([1.0, 2.0]) and walk.ports["waypoints"] == Const([0.0, 0.5])
-    grip = node_at(agent.root, "t/Sequence/Grip")
+    grip = node_at(agent.root, "t/Sequence/Grab")
     assert grip.ports["mode"].value.value == "pinch"
     assert grip.ports["force"] == Const(12) and type(grip.ports["force"].value) is int
     assert grip.ports["verify"] == Const(False)
@@ -157,7 +157,7 @@ LIBRARY = {
         Sequence:
           memory: true
           children:
-            - Walk: {goal: "{/shared/goal}", reached: "{where}"}
+            - Pace: {goal: "{/shared/goal}", reached: "{where}"}
             - SubTree: {id: pause, remap: {duration: "{wait_s}"}}
             - SubTree: {id: pause, name: short, remap: {duration: 0.1}}
             - SubTree: {id: mark}
@@ -182,7 +182,7 @@ def test_references_remaps_and_scopes(write, registry):
     scenario = load(registry, write(LIBRARY))
     assert isinstance(scenario, Scenario) and list(scenario.agents) == ["left", "right"]
     root = scenario.agents["left"].root
-    walk = node_at(root, "left/Sequence/Walk")
+    walk = node_at(root, "left/Sequence/Pace")
     assert walk.ports == {"goal": Ref("/shared/goal"), "reached": Ref("/left/where")}
     # SubTree remapped to an outer key: the inner {duration} is the agent's {wait_s}.
     wait = node_at(root, "left/Sequence/pause/Sequence/Wait")
@@ -255,7 +255,7 @@ def test_node_paths_name_syncs_by_barrier_and_number_duplicate_labels(write, reg
           children:
             - Succeed
             - Succeed
-            - Sync: {barrier: at_basket, child: {Lift: {name: Entangle, height: 0.1}}}
+            - Sync: {barrier: at_basket, child: {Heft: {name: Entangle, height: 0.1}}}
             - Sync: {barrier: lift, mode: finish, child: Succeed}
             - Succeed
         """,
