@@ -12,7 +12,8 @@ candidates, so that is what is merged.
 Guarantee with a subset ``S`` of sources: if ``r`` is the largest graph distance from a vertex of an
 optimal basis loop to its nearest source, the k-th selected length is at most ``L_k + 2 r`` (``L_k`` the
 k-th length of a shortest basis); it is exact when ``S`` contains a vertex of every optimal loop, in
-particular with every vertex as a source.
+particular with every vertex as a source. Candidate lengths include the tail the two tree paths share
+near the source; the loops handed back are cut at the paths' last common vertex, so never longer.
 """
 
 from __future__ import annotations
@@ -52,8 +53,9 @@ def graph_from_edges(n_points: int, edges: np.ndarray, lengths: np.ndarray) -> c
 
 
 def shortest_path_trees(graph: csr_matrix, sources: np.ndarray) -> SourceTrees:
-    """Dijkstra from each source (one scipy call)."""
-    dist, pred = dijkstra(graph, directed=False, indices=sources, return_predecessors=True)
+    """Dijkstra from each source (one scipy call); ``graph`` must be symmetric (see graph_from_edges)."""
+    # directed=True on the symmetric matrix: same trees, without scipy's per-call undirected copy.
+    dist, pred = dijkstra(graph, directed=True, indices=sources, return_predecessors=True)
     return SourceTrees(sources=np.asarray(sources), dist=np.atleast_2d(dist), pred=np.atleast_2d(pred))
 
 
