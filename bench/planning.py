@@ -81,7 +81,7 @@ def _ompl_runner(problem, step: float | None):
     return run
 
 
-def _ours(problem, planner, step: float | None, batch: bool):
+def _ours(problem, planner, step: float | None, batch: bool, path_resolution: float | None = None):
     model, checker = problem.model, problem.checker
 
     def run(seed: int) -> tuple[bool, float, int]:
@@ -97,6 +97,7 @@ def _ours(problem, planner, step: float | None, batch: bool):
             is_free_batch=checker.is_free_batch if batch else None,
             resolution=RESOLUTION,
             time_limit=10.0,
+            path_resolution=path_resolution,
             **kwargs,
         )
         return result.success, result.seconds, checker.calls
@@ -116,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[tuple[str, object]] = [
         ("ours RRT-Connect (step 1.0)", _ours(problem, plan_rrt_connect, None, False)),
         ("ours RRT-Connect (step 1.0, batch checks)", _ours(problem, plan_rrt_connect, None, True)),
+        ("ours RRT-Connect + lazy 0.005 rad path check", _ours(problem, plan_rrt_connect, None, True, 0.005)),
         ("ours RRT (step 2.0, goal bias 0.1)", _ours(problem, plan_rrt, None, False)),
     ]
     ompl_same = _ompl_runner(problem, 1.0)
@@ -148,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{name:44s} {ok:>5d}/{len(outcomes):<2d} {med * 1e3:10.1f} {p90 * 1e3:8.1f} {checks:8.0f} {ratio}"
         )
 
-    # Post-processing on RRT-Connect paths: shortcut, smooth, dense re-check at 0.005 rad.
+    # Pipeline: RRT-Connect with lazy dense path check, shortcut (dense-verified), smooth, re-check.
     checker = problem.checker
     smoothed = 0
     dense_ok = 0
@@ -165,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         smoothed += out.smoothed
         dense_ok += path_is_free(out.waypoints, checker.is_free, 0.005, checker.is_free_batch)
     print(
-        f"\nshortcut + B-spline: smoothed {smoothed}/{args.seeds}, dense re-check (0.005 rad) free "
+        f"\nRRT-Connect (lazy 0.005) -> shortcut -> B-spline: smoothed {smoothed}/{args.seeds}, dense re-check (0.005 rad) free "
         f"{dense_ok}/{args.seeds}, median {statistics.median(post_times) * 1e3:.1f} ms"
     )
 

@@ -107,14 +107,19 @@ class _Tree:
     def __init__(self, root: np.ndarray, capacity: int = 1024) -> None:
         self.nodes = np.empty((capacity, len(root)))
         self.parents = np.empty(capacity, dtype=int)
+        self.valid = np.ones(capacity, dtype=bool)
+        self.verified = np.zeros(capacity, dtype=bool)  # edge parent -> node passed the dense check
         self.nodes[0] = root
         self.parents[0] = -1
+        self.verified[0] = True
         self.size = 1
 
     def add(self, q: np.ndarray, parent: int) -> int:
         if self.size == len(self.nodes):
             self.nodes = np.concatenate([self.nodes, np.empty_like(self.nodes)])
             self.parents = np.concatenate([self.parents, np.empty_like(self.parents)])
+            self.valid = np.concatenate([self.valid, np.ones_like(self.valid)])
+            self.verified = np.concatenate([self.verified, np.zeros_like(self.verified)])
         self.nodes[self.size] = q
         self.parents[self.size] = parent
         self.size += 1
@@ -122,14 +127,37 @@ class _Tree:
 
     def nearest(self, q: np.ndarray) -> int:
         diff = self.nodes[: self.size] - q
-        return int(np.argmin(np.einsum("ij,ij->i", diff, diff)))
+        distance = np.einsum("ij,ij->i", diff, diff)
+        distance[~self.valid[: self.size]] = np.inf
+        return int(np.argmin(distance))
 
-    def branch(self, index: int) -> list[np.ndarray]:
+    def branch_indices(self, index: int) -> list[int]:
         out = []
         while index >= 0:
-            out.append(self.nodes[index])
+            out.append(index)
             index = int(self.parents[index])
         return out[::-1]
+
+    def branch(self, index: int) -> list[np.ndarray]:
+        return [self.nodes[i] for i in self.branch_indices(index)]
+
+    def invalidate(self, index: int) -> None:
+        """Drop a node and its descendants (children always have larger indices than their parent)."""
+        self.valid[index] = False
+        for k in range(index + 1, self.size):
+            if not self.valid[self.parents[k]]:
+                self.valid[k] = False
+
+    def verify_branch(self, indices: list[int], dense: EdgeChecker) -> bool:
+        """Dense check of the edges along a root-to-node branch; a failing edge drops its subtree."""
+        for parent, child in zip(indices[:-1], indices[1:], strict=True):
+            if self.verified[child]:
+                continue
+            if not dense.edge_free(self.nodes[parent], self.nodes[child]):
+                self.invalidate(child)
+                return False
+            self.verified[child] = True
+        return True
 
 
 def _validate(start: np.ndarray, goal: np.ndarray, lower: np.ndarray, upper: np.ndarray, step: float) -> None:
@@ -170,6 +198,7 @@ def plan_rrt(
     resolution: float = 0.02,
     max_iterations: int = 20000,
     time_limit: float = 10.0,
+    path_resolution: float | None = None,
 ) -> PlanResult:
     """Goal-biased RRT in joint space.
 
@@ -188,6 +217,9 @@ def plan_rrt(
         resolution: Edge-check resolution (rad, largest joint change), <= 0.02 recommended.
         max_iterations: Iteration cap.
         time_limit: Wall-time cap (s).
+        path_resolution: If set (rad), the edges of a found path are re-checked lazily at this finer
+            resolution; a failing edge removes its subtree and planning goes on. Only path edges pay for
+            it. Without it a path is valid at ``resolution``, which can miss thin obstacles in between.
 
     Returns:
         A ``PlanResult``.
@@ -198,6 +230,7 @@ def plan_rrt(
         raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
     t0 = time.perf_counter()
     edges = EdgeChecker(is_free, resolution, is_free_batch)
+    dense = None if path_resolution is None else EdgeChecker(is_free, path_resolution, is_free_batch)
     if not is_free(start) or not is_free(goal):
         return PlanResult(False, np.zeros((0, len(start))), 0, (0,), time.perf_counter() - t0)
     tree = _Tree(start)
@@ -212,6 +245,8 @@ def plan_rrt(
         index = tree.add(q_new, near)
         if np.linalg.norm(goal - q_new) <= step and edges.edge_free(q_new, goal):
             goal_index = tree.add(goal, index) if not np.array_equal(q_new, goal) else index
+            if dense is not None and not tree.verify_branch(tree.branch_indices(goal_index), dense):
+                continue
             path = np.array(tree.branch(goal_index))
             return PlanResult(True, path, iteration, (tree.size,), time.perf_counter() - t0)
     return PlanResult(False, np.zeros((0, len(start))), iteration, (tree.size,), time.perf_counter() - t0)
@@ -231,6 +266,7 @@ def plan_rrt_connect(
     resolution: float = 0.02,
     max_iterations: int = 20000,
     time_limit: float = 10.0,
+    path_resolution: float | None = None,
 ) -> PlanResult:
     """RRT-Connect (Kuffner & LaValle 2000): two trees, extend one, greedily connect the other.
 
@@ -243,6 +279,7 @@ def plan_rrt_connect(
         raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
     t0 = time.perf_counter()
     edges = EdgeChecker(is_free, resolution, is_free_batch)
+    dense = None if path_resolution is None else EdgeChecker(is_free, path_resolution, is_free_batch)
     if not is_free(start) or not is_free(goal):
         return PlanResult(False, np.zeros((0, len(start))), 0, (0, 0), time.perf_counter() - t0)
     tree_a, tree_b = _Tree(start), _Tree(goal)
@@ -263,6 +300,10 @@ def plan_rrt_connect(
                     break
                 b_index = tree_b.add(q_next, b_index)
                 if reached:
+                    if dense is not None:
+                        ok_a = tree_a.verify_branch(tree_a.branch_indices(new_index), dense)
+                        if not ok_a or not tree_b.verify_branch(tree_b.branch_indices(b_index), dense):
+                            break
                     branch_a = tree_a.branch(new_index)
                     branch_b = tree_b.branch(b_index)[::-1][1:]  # drop the duplicate meeting node
                     path = np.array(branch_a + branch_b)

@@ -54,11 +54,14 @@ def shortcut(
     iterations: int = 100,
     resolution: float = 0.02,
     is_free_batch: IsFreeBatch | None = None,
+    dense_resolution: float | None = None,
 ) -> np.ndarray:
     """Random shortcutting followed by a greedy pass.
 
     Random pairs of waypoints are joined by a straight edge when it is free; then, from the start, each
-    waypoint is linked to the farthest later waypoint it sees.
+    waypoint is linked to the farthest later waypoint it sees. With ``dense_resolution``, every shortcut
+    edge of the result is re-checked at that resolution and replaced by the waypoints it skipped if it
+    fails, so a path that was valid at ``dense_resolution`` stays valid.
 
     Args:
         path: (k, n) waypoints (rad).
@@ -67,6 +70,7 @@ def shortcut(
         iterations: Random shortcut attempts.
         resolution: Edge-check resolution (rad).
         is_free_batch: Optional batch validity callable.
+        dense_resolution: Final re-check resolution (rad) of the shortcut edges, or None.
 
     Returns:
         The shortened (m, n) path, m <= k, same endpoints.
@@ -75,25 +79,34 @@ def shortcut(
     if path.ndim != 2:
         raise ValueError("path must be a (k, n) array")
     edges = EdgeChecker(is_free, resolution, is_free_batch)
-    points = list(path)
+    kept = list(range(len(path)))
     for _ in range(iterations):
-        if len(points) < 3:
+        if len(kept) < 3:
             break
-        i, j = sorted(rng.choice(len(points), size=2, replace=False))
+        i, j = sorted(rng.choice(len(kept), size=2, replace=False))
         if j - i < 2:
             continue
-        if edges.edge_free(points[i], points[j]):
-            points = points[: i + 1] + points[j:]
+        if edges.edge_free(path[kept[i]], path[kept[j]]):
+            kept = kept[: i + 1] + kept[j:]
     # Greedy pass: from each kept waypoint jump to the farthest visible one.
-    kept = [points[0]]
+    greedy = [kept[0]]
     i = 0
-    while i < len(points) - 1:
-        j = len(points) - 1
-        while j > i + 1 and not edges.edge_free(points[i], points[j]):
+    while i < len(kept) - 1:
+        j = len(kept) - 1
+        while j > i + 1 and not edges.edge_free(path[kept[i]], path[kept[j]]):
             j -= 1
-        kept.append(points[j])
+        greedy.append(kept[j])
         i = j
-    return np.array(kept)
+    if dense_resolution is not None:
+        dense = EdgeChecker(is_free, dense_resolution, is_free_batch)
+        repaired = [greedy[0]]
+        for a, b in zip(greedy[:-1], greedy[1:], strict=True):
+            if b - a > 1 and not dense.edge_free(path[a], path[b]):
+                repaired.extend(range(a + 1, b + 1))  # keep the original waypoints of this stretch
+            else:
+                repaired.append(b)
+        greedy = repaired
+    return path[greedy]
 
 
 def path_length(path: np.ndarray) -> float:

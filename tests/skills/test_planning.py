@@ -48,14 +48,23 @@ def test_planners_find_collision_free_paths(wall: PlanningProblem, planner) -> N
     for seed in seeds:
         rng = np.random.default_rng(seed)
         result = planner(
-            wall.start, wall.goal, checker.is_free, model.lower, model.upper, rng, time_limit=20.0
+            wall.start,
+            wall.goal,
+            checker.is_free,
+            model.lower,
+            model.upper,
+            rng,
+            time_limit=20.0,
+            path_resolution=DENSE,
         )
         assert result.success
         np.testing.assert_allclose(result.path[0], wall.start)
         np.testing.assert_allclose(result.path[-1], wall.goal)
         assert np.all(result.path >= model.lower) and np.all(result.path <= model.upper)
         assert path_is_free(result.path, checker.is_free, DENSE, checker.is_free_batch)
-        short = shortcut(result.path, checker.is_free, rng, is_free_batch=checker.is_free_batch)
+        short = shortcut(
+            result.path, checker.is_free, rng, is_free_batch=checker.is_free_batch, dense_resolution=DENSE
+        )
         assert path_length(short) <= path_length(result.path) + 1e-9
         assert path_is_free(short, checker.is_free, DENSE, checker.is_free_batch)
         smoothed = smooth_path(short, checker.is_free, is_free_batch=checker.is_free_batch)
@@ -117,3 +126,23 @@ def test_planner_input_validation(wall: PlanningProblem) -> None:
     with pytest.raises(ValueError, match="limits"):
         plan_rrt_connect(wall.start, outside, wall.checker.is_free, wall.model.lower, wall.model.upper, rng)
     assert densify(np.array([[0.0], [0.1]]), 0.02).shape == (6, 1)
+
+
+@pytest.mark.parametrize("planner", [plan_rrt_connect, plan_rrt])
+def test_lazy_dense_path_check_catches_thin_obstacles(planner) -> None:
+    # 2-D joint space, a 6 mrad thin wall at x = 0.5 with a gap above y = 0.8: the 0.02 rad edge checks
+    # step over it; the lazy 0.005 rad check of the found path does not.
+    def is_free(q: np.ndarray) -> bool:
+        return not (0.497 < q[0] < 0.503 and q[1] < 0.8)
+
+    lower, upper = np.zeros(2), np.ones(2)
+    start, goal = np.array([0.1, 0.1]), np.array([0.9, 0.1])
+    crossed = 0
+    for seed in range(5):
+        coarse = planner(start, goal, is_free, lower, upper, np.random.default_rng(seed), step=0.3)
+        crossed += not path_is_free(coarse.path, is_free, DENSE)
+        lazy = planner(
+            start, goal, is_free, lower, upper, np.random.default_rng(seed), step=0.3, path_resolution=DENSE
+        )
+        assert lazy.success and path_is_free(lazy.path, is_free, DENSE)
+    assert crossed > 0  # the thin wall is really thinner than the coarse resolution
