@@ -64,16 +64,6 @@ def unpack_bits(rows: np.ndarray, n_bits: int) -> np.ndarray:
     return np.unpackbits(as_bytes, axis=1, bitorder="little")[:, :n_bits].astype(bool)
 
 
-def _csr_segments(ptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions of all CSR entries of ``rows`` and the row each belongs to."""
-    starts = ptr[rows]
-    counts = ptr[rows + 1] - starts
-    total = int(counts.sum())
-    owner = np.repeat(rows, counts)
-    offsets = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-    return np.repeat(starts, counts) + offsets, owner
-
-
 def _puncture(tri_sides: np.ndarray, n_regions: int) -> np.ndarray:
     """Indices of triangles to remove: one per edge of a spanning forest of the region graph."""
     lo = np.minimum(tri_sides[:, 0], tri_sides[:, 1])
@@ -157,29 +147,27 @@ def annotate(
     punctured = _puncture(tri_sides, n_regions)
     alive[punctured] = False
 
+    # Per edge: number of remaining triangles and the XOR of their ids, which *is* the id of the only one
+    # when the edge is free; no incidence lists needed.
     live = np.flatnonzero(alive)
-    degree = np.bincount(tri_edges[live].ravel(), minlength=n_edges)
-    _, order = sort_with_order(tri_edges[live].ravel(), n_edges)
-    incidence = np.repeat(live, 3)[order]
-    ptr = np.zeros(n_edges + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum(degree)
+    live_edges = tri_edges[live].ravel()
+    degree = np.bincount(live_edges, minlength=n_edges)
+    tri_xor = np.zeros(n_edges, dtype=np.int64)
+    np.bitwise_xor.at(tri_xor, live_edges, np.repeat(live, 3))
 
     removed_edge = np.zeros(n_edges, dtype=bool)
     rounds: list[tuple[np.ndarray, np.ndarray]] = []
     frontier = np.flatnonzero(degree == 1) if collapse else np.zeros(0, dtype=np.int64)
     while len(frontier):
-        positions, owner = _csr_segments(ptr, frontier)
-        tris = incidence[positions]
-        live_hit = alive[tris]
-        tris, owner = tris[live_hit], owner[live_hit]
-        tris, first = np.unique(tris, return_index=True)
-        free = owner[first]
+        tris, first = np.unique(tri_xor[frontier], return_index=True)
+        free = frontier[first]
         alive[tris] = False
         removed_edge[free] = True
         rounds.append((free, tris))
-        touched, counts = np.unique(tri_edges[tris].ravel(), return_counts=True)
-        degree[touched] -= counts
-        frontier = touched[(degree[touched] == 1) & ~removed_edge[touched]]
+        touched = tri_edges[tris].ravel()
+        np.subtract.at(degree, touched, 1)
+        np.bitwise_xor.at(tri_xor, touched, np.repeat(tris, 3))
+        frontier = np.unique(touched[(degree[touched] == 1) & ~removed_edge[touched]])
 
     residual_tris = np.flatnonzero(alive)
     kept = np.flatnonzero(~removed_edge)
