@@ -1,8 +1,9 @@
 """Benchmark: loop extraction on pybullet's mug at 5k, 20k and 50k surface points (sigma = 1 mm noise).
 
-Prints the wall time per stage (median of the repeats) and, as a baseline measured in the same run, the
-bare ``scipy.spatial.Delaunay`` call on the same cloud; the goal is a total of at most 1.0 s at 20k points.
-Timings are noisy on a shared machine.
+Prints the wall time per stage (median of the repeats), the fastest total, and, as a baseline measured in
+the same run, the bare ``scipy.spatial.Delaunay`` call on the same cloud (median) with the ratio of the
+median total to it; the goal is a total of at most 1.0 s at 20k points. Timings are noisy on a shared
+machine: the ratio to the Delaunay call is the steadier figure.
 
 Run: ``/work/venv/bin/python bench/loops.py [--repeats 3]``
 """
@@ -36,7 +37,8 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000, 50000])
     args = parser.parse_args()
     header = f"{'points':>7} " + " ".join(f"{s:>14}" for s in STAGES)
-    header += f" {'scipy Delaunay':>14} {'total/Delaunay':>14} {'d [mm]':>7} {'beta1':>5} {'loop 1 [m]':>10}"
+    header += f" {'min total':>11} {'scipy Delaunay':>14} {'total/Delaunay':>14} {'d [mm]':>7} {'beta1':>5}"
+    header += f" {'loop 1 [m]':>10}"
     print(header)
     for count in args.sizes:
         cloud = mug_cloud(count, seed=count)
@@ -52,6 +54,7 @@ def main() -> None:
         base = float(np.median(baseline))
         first = f"{result.loops[0].length:10.3f}" if result.loops else f"{'none':>10}"
         line = f"{count:>7} " + " ".join(f"{1000 * t:11.1f} ms" for t in median)
+        line += f" {1000 * np.min(np.asarray(rows)[:, -1]):8.1f} ms"
         line += f" {1000 * base:11.1f} ms {median[-1] / base:14.2f} {1000 * result.edge_length:7.2f}"
         line += f" {result.beta1:>5} {first}"
         print(line)

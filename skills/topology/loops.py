@@ -357,7 +357,14 @@ def extract_loops_detailed(
     n = cx.n_points
 
     words_k = ann_k.words
-    combined = np.concatenate([ann_k.edge_annotation, filled_annotation], axis=1)
+    # Without dying classes the filled class is the class itself: carry it only when it differs.
+    filled_differs = filled_annotation is not ann_k.edge_annotation
+    combined = (
+        np.concatenate([ann_k.edge_annotation, filled_annotation], axis=1)
+        if filled_differs
+        else ann_k.edge_annotation
+    )
+    filled_slice = slice(words_k, None) if filled_differs else slice(0, words_k)
     annotated = AnnotatedGraph.build(n, edges, lengths, combined, words_k, ann_k.beta1)
     graph = graph_from_edges(n, edges, lengths)
     candidates: list[Candidate] = []
@@ -394,8 +401,8 @@ def extract_loops_detailed(
 
         def select() -> list[tuple[Candidate, bool]]:
             ordered = sorted(candidates, key=lambda c: (c.length, c.source, c.edge))
-            through_pool = [c for c in ordered if np.any(c.cls[words_k:] != 0)]
-            through_ids = greedy_basis((c.cls[words_k:] for c in through_pool), max_rank=beta1_filled)
+            through_pool = [c for c in ordered if np.any(c.cls[filled_slice] != 0)]
+            through_ids = greedy_basis((c.cls[filled_slice] for c in through_pool), max_rank=beta1_filled)
             through = [through_pool[i] for i in through_ids]
             start = [c.cls[:words_k] for c in through]
             bar_ids = greedy_basis((c.cls[:words_k] for c in ordered), start=start, max_rank=ann_k.beta1)
