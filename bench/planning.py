@@ -158,14 +158,26 @@ def main(argv: list[str] | None = None) -> int:
     for seed in seeds:
         rng = np.random.default_rng(seed)
         res = plan_rrt_connect(
-            problem.start, problem.goal, checker.is_free, problem.model.lower, problem.model.upper, rng
+            problem.start,
+            problem.goal,
+            checker.is_free,
+            problem.model.lower,
+            problem.model.upper,
+            rng,
+            is_free_batch=checker.is_free_batch,
+            path_resolution=0.005,
         )
         t0 = time.perf_counter()
-        short = shortcut(res.path, checker.is_free, rng, is_free_batch=checker.is_free_batch)
+        short = shortcut(
+            res.path, checker.is_free, rng, is_free_batch=checker.is_free_batch, dense_resolution=0.005
+        )
         out = smooth_path(short, checker.is_free, is_free_batch=checker.is_free_batch)
         post_times.append(time.perf_counter() - t0)
         smoothed += out.smoothed
-        dense_ok += path_is_free(out.waypoints, checker.is_free, 0.005, checker.is_free_batch)
+        free = path_is_free(out.waypoints, checker.is_free, 0.005, checker.is_free_batch)
+        dense_ok += free
+        if not free or not res.success:
+            print(f"seed {seed}: planned {res.success}, smoothed {out.smoothed}, dense re-check free {free}")
     print(
         f"\nRRT-Connect (lazy 0.005) -> shortcut -> B-spline: smoothed {smoothed}/{args.seeds}, dense re-check (0.005 rad) free "
         f"{dense_ok}/{args.seeds}, median {statistics.median(post_times) * 1e3:.1f} ms"
