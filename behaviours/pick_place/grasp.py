@@ -26,6 +26,24 @@ from skills.grasping.antipodal import sample_antipodal_grasps
 from skills.perception.pointcloud import voxel_downsample
 
 
+def capture_at(camera: Any, size: list[int] | None) -> Any:
+    """A frame of ``camera`` rendered at ``size`` ``[width, height]`` (px), or at its own size when None.
+
+    bt.sim's ``Camera.capture`` has no size argument (yet): the camera's public ``width``/``height`` are
+    set for this one capture and restored. Perception of a static object can afford a larger image than
+    the tracker's every-tick captures.
+    """
+    if not size:
+        return camera.capture(segmentation=False)
+    width, height = (int(v) for v in size)
+    saved = camera.width, camera.height
+    try:
+        camera.width, camera.height = width, height
+        return camera.capture(segmentation=False)
+    finally:
+        camera.width, camera.height = saved
+
+
 class Grasp(_ArmLeaf, register=False):
     """Perceive the object of `colour`, grasp it by the best antipodal grasp and lift it by `lift`."""
 
@@ -40,6 +58,12 @@ class Grasp(_ArmLeaf, register=False):
             required=False,
             default_value=["scene", "side"],
             description="scene cameras to look with",
+        ),
+        "image_size": PortInformation(
+            list[int],
+            required=False,
+            default_value=[320, 240],
+            description="[width, height] (px) of the frames the object is seen in ([] = the camera's own)",
         ),
         "perceive_s": PortInformation(
             float,
@@ -98,15 +122,29 @@ class Grasp(_ArmLeaf, register=False):
 
     def initialise(self) -> None:
         super().initialise()
+        if self.status == Status.INVALID and self.phase not in ("perceive", "done"):
+            self._resume()
+            return
         self.colour = HueRange.parse("object", self.get_input("colour"))
         self.phase, self.since = "perceive", self.clock.now
         self.points, self.camera_index, self.grasp = [], 0, None
         self.robot.open_gripper()
 
+    def _resume(self) -> None:
+        """Continue after a halt (e.g. an evasion beside it): redo the motion of the phase from here."""
+        if self.phase in ("approach", "descend"):
+            # Pushed off the approach line: go back to the pre-grasp pose and come down again.
+            self.phase = "approach"
+            self.approach_start, self.approach_s = arm_q(self.robot), 0.0
+        elif self.phase == "close":
+            self.since = self.clock.now
+        self.feedback_message = f"resuming at {self.phase}"
+
     # ------------------------------------------------------------------ phases
     def _perceive(self) -> Status:
         cameras = list(self.get_input("cameras"))
-        frame = self.world.camera(cameras[self.camera_index % len(cameras)]).capture(segmentation=False)
+        camera = self.world.camera(cameras[self.camera_index % len(cameras)])
+        frame = capture_at(camera, list(self.get_input("image_size")))
         self.camera_index += 1
         points = colour_points(frame, to_hsv(frame.rgb), self.colour)
         if len(points):
@@ -219,6 +257,7 @@ class Grasp(_ArmLeaf, register=False):
             return self._servo(period, "check")
         width = float(self.robot.gripper_width())
         self._set_output("width", width)
+        self.phase = "done"
         if width < 0.005:
             self.feedback_message = f"the fingers closed on nothing ({width * 1000:.1f} mm)"
             return Status.FAILURE

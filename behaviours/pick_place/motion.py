@@ -191,7 +191,10 @@ class Evade(_ArmLeaf, register=False):
     INPUT_PORTS = {
         "spheres": PortInformation(dict, required=True, description="sphere estimates written by Track"),
         "goal_position": PortInformation(
-            list[float], required=True, description="end-effector goal kept as the secondary task (m)"
+            list[float],
+            required=False,
+            default_value=[],
+            description="end-effector goal kept as the secondary task (m); [] keeps the hand where it was",
         ),
         "clear_s": PortInformation(
             float,
@@ -220,11 +223,18 @@ class Evade(_ArmLeaf, register=False):
     def __init__(self, name: str = "Evade", **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.safe_since = 0.0
+        self.goal = np.zeros(3)
         self.cost = RepulsiveCost(influence_distance=0.30)
 
     def initialise(self) -> None:
         super().initialise()
         self.safe_since = self.clock.now
+        goal = list(self.get_input("goal_position"))
+        if goal and len(goal) != 3:
+            raise ValueError(f"goal_position needs 3 numbers (m) or [], got {goal}")
+        self.goal = (
+            np.asarray(goal, float) if goal else current_pose(self.robot, self.model).translation.copy()
+        )
 
     def update(self) -> Status:
         now = self.clock.now
@@ -241,10 +251,14 @@ class Evade(_ArmLeaf, register=False):
             return Status.SUCCESS
         centres, radii = ghost_spheres(spheres, horizon)
         _, gradient = self.cost.value_and_gradient(self.model, q, centres, radii)
-        jacobian, error = position_task(self.model, q, np.asarray(self.get_input("goal_position"), float))
+        jacobian, error = position_task(self.model, q, self.goal)
         step = self.get_input("max_joint_speed") * period
+        # Evade as hard as the danger is close: full speed at contact, nothing once the margin is clear.
+        urgency = (
+            float(np.clip(1.0 - report.clearance / max(margin, 1e-6), 0.0, 1.0)) if report.danger else 0.0
+        )
         dq = evasive_step(
-            jacobian, error, gradient, alpha=0.3, beta=self.get_input("beta"), max_joint_step=step
+            jacobian, error, gradient, alpha=0.3, beta=self.get_input("beta") * urgency, max_joint_step=step
         )
         command_joint_step(self.robot, self.model, q, dq, period)
         self.feedback_message = f"evading, clearance {report.clearance * 100:.0f} cm"

@@ -67,7 +67,8 @@ class DangerNear(BehaviourWithPorts, register=False):
     """SUCCESS when a tracked sphere (or its velocity ghost) is about to touch the arm, else FAILURE.
 
     Use it inverted in front of a motion (``Inverter: DangerNear``) in a reactive Sequence so the motion
-    is halted as soon as danger appears.
+    is halted as soon as danger appears. It keeps reporting danger for `hold_s` after the last detection,
+    so an evasion running beside it in a Fallback is not preempted by a one-tick lull.
     """
 
     INPUT_PORTS = {
@@ -77,6 +78,12 @@ class DangerNear(BehaviourWithPorts, register=False):
         ),
         "horizon": PortInformation(
             float, required=False, default_value=0.4, description="look-ahead of the velocity ghosts (s)"
+        ),
+        "hold_s": PortInformation(
+            float,
+            required=False,
+            default_value=0.3,
+            description="sim seconds danger is still reported after the last detection (hysteresis)",
         ),
     }
     OUTPUT_PORTS = {
@@ -90,6 +97,7 @@ class DangerNear(BehaviourWithPorts, register=False):
         self.robot: Any = None
         self.model: Any = None
         self.clock: Any = None
+        self.last_danger = -np.inf
 
     def setup(self, **kwargs: Any) -> None:
         self.robot = require_robot(kwargs, self.name)
@@ -115,9 +123,14 @@ class DangerNear(BehaviourWithPorts, register=False):
             horizon=self.get_input("horizon"),
         )
         self._set_output("clearance", float(report.clearance))
+        now = self.clock.now
         if report.danger:
+            self.last_danger = now
             name = spheres.names[report.sphere_index]
             self.feedback_message = f"{name} within reach in {report.time_to_contact:.2f} s"
+            return Status.SUCCESS
+        if now - self.last_danger < self.get_input("hold_s"):
+            self.feedback_message = f"danger {now - self.last_danger:.2f} s ago (holding)"
             return Status.SUCCESS
         self.feedback_message = f"clear by {report.clearance * 100:.0f} cm"
         return Status.FAILURE

@@ -18,6 +18,9 @@ from py_trees.ports import BehaviourWithPorts, PortInformation
 
 from behaviours.pick_place.vision import HueRange, SphereMeasurement, measure_sphere, to_hsv
 
+#: Largest growth (m) of a published radius by the position uncertainty of a track nobody sees.
+MAX_INFLATION = 0.03
+
 
 class SphereTrack:
     """A constant-velocity ``cv2.KalmanFilter`` of one sphere (state x, y, z, vx, vy, vz in m, m/s).
@@ -33,7 +36,7 @@ class SphereTrack:
         self,
         measurement: SphereMeasurement,
         time: float,
-        acceleration_std: float = 30.0,
+        acceleration_std: float = 10.0,
         measurement_std: float = 0.003,
     ) -> None:
         self.filter = cv2.KalmanFilter(6, 3, 0, cv2.CV_64F)
@@ -103,7 +106,7 @@ class Track(BehaviourWithPorts, register=False):
     """Keep sphere estimates from the cameras on the blackboard; RUNNING for ever (put it in a Parallel).
 
     Writes ``{"names", "positions", "velocities", "radii", "time"}`` to `spheres`; ``radii`` are the fitted
-    radii grown by two position standard deviations.
+    radii grown by two position standard deviations (at most ``MAX_INFLATION``).
     """
 
     INPUT_PORTS = {
@@ -118,11 +121,11 @@ class Track(BehaviourWithPorts, register=False):
             default_value=["scene", "side"],
             description="scene cameras to use, captured in turn",
         ),
-        "views_per_tick": PortInformation(
-            int,
+        "capture_period": PortInformation(
+            float,
             required=False,
-            default_value=1,
-            description="camera captures per tick (rendering dominates the cost)",
+            default_value=0.1,
+            description="sim seconds between camera captures, one camera at a time (rendering dominates the cost)",
         ),
         "min_pixels": PortInformation(
             int, required=False, default_value=12, description="smallest blob (px) that counts as a sighting"
@@ -140,6 +143,7 @@ class Track(BehaviourWithPorts, register=False):
         self.colours: dict[str, HueRange] = {}
         self.next_camera = 0
         self.measurements = 0
+        self.next_capture = 0.0
 
     def setup(self, **kwargs: Any) -> None:
         self.world = kwargs.get("world")
@@ -155,7 +159,11 @@ class Track(BehaviourWithPorts, register=False):
     def update(self) -> Status:
         cameras = list(self.get_input("cameras"))
         now = self.clock.now
-        for _ in range(max(1, self.get_input("views_per_tick"))):
+        if now >= self.next_capture - 1e-9:
+            period = self.get_input("capture_period")
+            self.next_capture = (
+                self.next_capture + period if self.next_capture + period > now else now + period
+            )
             camera = self.world.camera(cameras[self.next_camera % len(cameras)])
             self.next_camera += 1
             frame = camera.capture(segmentation=False)
@@ -182,7 +190,10 @@ class Track(BehaviourWithPorts, register=False):
                 "names": names,
                 "positions": [self.tracks[n].position.tolist() for n in names],
                 "velocities": [self.tracks[n].velocity.tolist() for n in names],
-                "radii": [self.tracks[n].radius + 2.0 * self.tracks[n].position_std for n in names],
+                "radii": [
+                    self.tracks[n].radius + min(2.0 * self.tracks[n].position_std, MAX_INFLATION)
+                    for n in names
+                ],
                 "time": now,
             },
         )

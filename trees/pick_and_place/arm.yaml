@@ -1,0 +1,87 @@
+# The arm's tree. Track runs beside the task for the whole episode and keeps {/shared/spheres} fresh from
+# the cameras. Every motion is guarded: when DangerNear fires, the motion is halted and Evade moves the arm
+# away (avoidance cost first, goal second) until the danger has passed, then the motion resumes. The carry
+# to the tray also plans again after an evasion, from wherever the arm ended up.
+main: pick_and_place
+trees:
+  carry_to_tray:
+    Fallback:
+      name: carry_to_tray
+      memory: false
+      children:
+        - Sequence:
+            name: guarded_navigate
+            memory: false
+            children:
+              - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+              - Navigate: {path: "{path}", speed: 1.2}
+        - SuccessIsRunning:
+            child:
+              Sequence:
+                name: evade_and_replan
+                memory: true
+                children:
+                  - Evade: {spheres: "{/shared/spheres}", goal_position: "{over_tray}"}
+                  - Plan:
+                      name: replan
+                      goal_position: "{over_tray}"
+                      workcell: "{/shared/workcell}"
+                      spheres: "{/shared/spheres}"
+                      planner: rrt_connect
+                      path: "{path}"
+  pick_and_place:
+    Parallel:
+      name: pick_and_place
+      policy: success_on_selected
+      selected: [task]
+      children:
+        - Track:
+            colours: {sphere_red: [170, 8], sphere_blue: [105, 125]}
+            cameras: [scene, side]
+            capture_period: 0.05
+            spheres: "{/shared/spheres}"
+        - Sequence:
+            name: task
+            memory: true
+            children:
+              - Fallback:
+                  name: guarded_grasp
+                  memory: false
+                  children:
+                    - Sequence:
+                        memory: false
+                        children:
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Grasp: {colour: [20, 35, 120, 80], cameras: [scene, side], perceive_s: 0.5}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}"}}}
+              - Fallback:
+                  name: guarded_retract
+                  memory: false
+                  children:
+                    - Sequence:
+                        memory: false
+                        children:
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Retract: {height: 0.30}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}"}}}
+              - Plan:
+                  name: plan
+                  goal_position: "{over_tray}"
+                  workcell: "{/shared/workcell}"
+                  spheres: "{/shared/spheres}"
+                  planner: rrt_connect
+                  path: "{path}"
+              - Timeout:
+                  duration: 20.0
+                  child: {SubTree: {id: carry_to_tray, remap: {path: "{path}", over_tray: "{over_tray}"}}}
+              - Fallback:
+                  name: guarded_reach
+                  memory: false
+                  children:
+                    - Sequence:
+                        memory: false
+                        children:
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Reach: {goal_position: "{release_point}", spheres: "{/shared/spheres}", speed: 0.2}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", goal_position: "{release_point}"}}}
+              - Release: {lift: 0.10, settle_s: 1.0}
