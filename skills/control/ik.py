@@ -153,3 +153,41 @@ def solve_ik(
             q = model.clamp(q + dq)
     assert best is not None
     return IKResult(best[1], False, best[2], best[3], iterations, max_restarts, time.perf_counter() - t0)
+
+
+def pose_step(
+    model: ArmModel,
+    q: np.ndarray,
+    transform_target_to_world: np.ndarray,
+    *,
+    gain: float = 0.3,
+    damping: float = 1e-2,
+    max_joint_step: float = 0.05,
+) -> tuple[np.ndarray, float, float]:
+    """One control step of pose regulation on the SE(3) log error (position and orientation together).
+
+    ``dq = gain * (Jlog6 J)^+ log6(T_ee^-1 T_target)``, clipped so no joint moves more than
+    ``max_joint_step`` (rad). Both error parts shrink geometrically with the same rate, so there is no
+    position/orientation tug-of-war near the goal.
+
+    Args:
+        model: Arm model.
+        q: Current configuration (rad).
+        transform_target_to_world: 4x4 target end-effector pose.
+        gain: Fraction of the error removed per step (0, 1].
+        damping: Pseudoinverse damping.
+        max_joint_step: Per-joint step bound (rad).
+
+    Returns:
+        ``(dq (rad), position_error (m), orientation_error (rad))`` before the step.
+    """
+    if not 0 < gain <= 1:
+        raise ValueError(f"gain must be in (0, 1], got {gain}")
+    target = _target_se3(transform_target_to_world, model)
+    error, error_transform = pose_error_local(model, q, target)
+    J = pin.Jlog6(error_transform.inverse()) @ model.ee_jacobian_local(q)
+    dq = gain * (J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), error))
+    peak = float(np.max(np.abs(dq)))
+    if peak > max_joint_step:
+        dq *= max_joint_step / peak
+    return dq, float(np.linalg.norm(error_transform.translation)), float(np.linalg.norm(error[3:]))

@@ -8,7 +8,7 @@ import numpy as np
 import pybullet_data
 import pytest
 
-from skills.control.ik import damped_pseudoinverse, solve_ik
+from skills.control.ik import damped_pseudoinverse, pose_step, solve_ik
 from skills.control.model import ArmModel
 from skills.control.nullspace import (
     RepulsiveCost,
@@ -151,3 +151,21 @@ def test_evasion_moves_away_from_an_approaching_sphere(panda: ArmModel) -> None:
     assert static_clearance < 0.0  # the sphere would hit the standing arm
     assert evasive_clearance > 0.02  # evasion keeps it clear
     assert drift_with_goal < drift_without_goal  # the secondary goal task holds the gripper back
+
+
+def test_pose_control_converges_in_position_and_orientation(panda: ArmModel) -> None:
+    # The seed's report could not make position and orientation converge together; the SE(3) log law does.
+    rng = np.random.default_rng(8)
+    converged = 0
+    for _ in range(10):
+        q_goal = Q_HOME + rng.uniform(-0.6, 0.6, 7)
+        q_goal = panda.clamp(q_goal)
+        target = panda.transform_ee_to_world(q_goal)
+        q = Q_HOME.copy()
+        for _ in range(300):
+            dq, position_error, orientation_error = pose_step(panda, q, target)
+            q = panda.clamp(q + dq)
+        reached = panda.transform_ee_to_world(q)
+        angle = _rotation_angle(reached[:3, :3].T @ target[:3, :3])
+        converged += np.linalg.norm(reached[:3, 3] - target[:3, 3]) < 1e-3 and np.degrees(angle) < 1.0
+    assert converged >= 9
