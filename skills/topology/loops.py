@@ -50,7 +50,6 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from skills.topology.complex_annotate import Annotation, annotate
 from skills.topology.complex_delaunay import (
@@ -304,14 +303,14 @@ def extract_loops_detailed(
     points = _validate(points, edge_length, hand_width, n_vertices, n_sources, refine_rounds)
     seconds: dict[str, float] = {}
     t_start = time.perf_counter()
-    tree = cKDTree(points)
-    nn_dist, _ = tree.query(points, k=2)
-    spacing = float(np.median(nn_dist[:, 1]))
-    if spacing <= 0:
-        raise ValueError("more than half of the points are duplicates; deduplicate or voxel-downsample first")
+    cx = build_delaunay_complex(points)
+    # The Delaunay graph contains every nearest-neighbour pair (qhull has dropped exact duplicates).
+    nearest = np.full(cx.n_points, np.inf)
+    np.minimum.at(nearest, cx.edges[:, 0], cx.edge_lengths)
+    np.minimum.at(nearest, cx.edges[:, 1], cx.edge_lengths)
+    spacing = float(np.median(nearest[cx.vertex_used]))
     diagonal = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
     d_high = max(min(_MAX_SPACING_FACTOR * spacing, 0.5 * diagonal), 2 * np.sqrt(2) * spacing)
-    cx = build_delaunay_complex(points)
     seconds["delaunay"] = time.perf_counter() - t_start
 
     t0 = time.perf_counter()
@@ -322,6 +321,7 @@ def extract_loops_detailed(
         d = float(edge_length)
     edge_in = np.flatnonzero(cx.edge_lengths <= d)
     tri_in = cx.tri_weights <= d
+    graph = graph_from_edges(cx.n_points, cx.edges[edge_in], cx.edge_lengths[edge_in])
     seconds["pruning"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -340,8 +340,9 @@ def extract_loops_detailed(
         # connected) and the filled annotation is not needed.
         edge_filled = cx.edge_lengths <= d
         edge_filled[cx.tri_edges[filled].ravel()] = True
-        k_graph = graph_from_edges(cx.n_points, cx.edges[edge_in], cx.edge_lengths[edge_in])
-        beta0 = connected_components(k_graph, directed=False)[0] - int(np.sum(~cx.vertex_used))
+        beta0 = connected_components(graph, directed=True, connection="weak")[0] - int(
+            np.sum(~cx.vertex_used)
+        )
         euler = int(cx.vertex_used.sum()) - int(edge_filled.sum()) + int(filled.sum()) - int(filled_tet.sum())
         beta1_filled = beta0 - euler
         if beta1_filled != ann_k.beta1:
@@ -366,7 +367,6 @@ def extract_loops_detailed(
     )
     filled_slice = slice(words_k, None) if filled_differs else slice(0, words_k)
     annotated = AnnotatedGraph.build(n, edges, lengths, combined, words_k, ann_k.beta1)
-    graph = graph_from_edges(n, edges, lengths)
     candidates: list[Candidate] = []
     selected: list[tuple[Candidate, bool]] = []
     used_sources: set[int] = set()

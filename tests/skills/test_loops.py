@@ -472,3 +472,13 @@ def test_many_sampling_holes_multiword_annotation_is_a_basis():
     assert result.beta1 == len(result.loops) == beta1_reference
     chains = [loop_chain(loop.point_indices, edge_index) for loop in result.loops]
     assert z2_rank(d2 + chains) == rank2 + beta1_reference
+
+
+def test_exact_duplicate_points_change_nothing():
+    rng = np.random.default_rng(13)
+    points = torus_points(3000, rng)
+    doubled = np.concatenate([points, points[rng.choice(3000, 600, replace=False)]])
+    base = extract_loops_detailed(points)
+    again = extract_loops_detailed(doubled)
+    assert again.edge_length == pytest.approx(base.edge_length)
+    assert [lp.length for lp in again.loops] == pytest.approx([lp.length for lp in base.loops], abs=1e-12)
