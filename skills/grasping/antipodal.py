@@ -204,7 +204,7 @@ def sample_antipodal_grasps(
     gripper: GripperGeometry | None = None,
     min_width: float = 0.004,
     preferred_approach: np.ndarray | None = None,
-    n_first_contacts: int = 400,
+    n_first_contacts: int = 800,
     n_approach_angles: int = 12,
     support_height: float | None = None,
     support_clearance: float = 0.005,
