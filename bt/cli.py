@@ -256,6 +256,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         snapshot_dir=args.snapshot,
         max_sim_time=args.max_sim_time,
         on_tick=status,
+        record_fps=args.fps,
+        record_size=args.size,
     )
 
     def stop(signum: int, _frame: Any) -> None:
@@ -337,6 +339,16 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH, e.g. 640x480, got {text!r}") from None
+    if width < 16 or height < 16:
+        raise argparse.ArgumentTypeError("frames must be at least 16x16")
+    return width, height
+
+
 # -- main -----------------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bt", description=__doc__.splitlines()[0])
@@ -358,6 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gui", action="store_true", help="pybullet GUI (needs a display)")
     p.add_argument("--record", metavar="OUT.mp4", help="write a video of the run")
     p.add_argument("--snapshot", metavar="DIR", help="write PNG frames to DIR")
+    p.add_argument("--fps", type=float, default=15.0, help="frames per sim second for --record/--snapshot")
+    p.add_argument("--size", type=_size, default=(480, 360), metavar="WxH", help="frame size (default 480x360)")
     p.add_argument("--trace", metavar="OUT.jsonl", help="write the JSON Lines trace")
     p.add_argument("--max-sim-time", type=float, default=None, help="override world.max_sim_time (s)")
     p.add_argument("--quiet", action="store_true", help="no status line and no summary")

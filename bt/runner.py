@@ -81,6 +81,8 @@ class Runner:
         hub: Barrier backend (default: in-process).
         max_sim_time: Overrides ``world.max_sim_time``.
         on_tick: Called after every tick with the runner (live status display).
+        record_fps: Video and snapshot frames per sim second.
+        record_size: Video and snapshot size (width, height) in pixels.
     """
 
     def __init__(
@@ -95,6 +97,8 @@ class Runner:
         hub: BarrierHub | None = None,
         max_sim_time: float | None = None,
         on_tick: Callable[[Runner], None] | None = None,
+        record_fps: float = 15.0,
+        record_size: tuple[int, int] = (480, 360),
     ) -> None:
         self.scenario = scenario
         self.seed = scenario.world.seed if seed is None else seed
@@ -105,6 +109,8 @@ class Runner:
         self.hub = hub or LocalBarrierHub()
         self.max_sim_time = scenario.world.max_sim_time if max_sim_time is None else max_sim_time
         self.on_tick = on_tick
+        self.record_fps = record_fps
+        self.record_size = record_size
         self.world: Any = None
         self.clock: SimClock | None = None
         self.trees: list[BuiltTree] = []
@@ -136,9 +142,9 @@ class Runner:
             self.clock = SimClock(world_spec.physics_hz)
             self.clock.sync_to(self.world.step_count)
             if self.record:
-                self.world.start_recording(self.record)
+                self.world.start_recording(self.record, fps=self.record_fps, size=self.record_size)
             if self.snapshot_dir:
-                self.world.snapshot_to(self.snapshot_dir)
+                self.world.snapshot_to(self.snapshot_dir, fps=self.record_fps, size=self.record_size)
         else:
             self.world = NullWorld(self.seed)
             self.clock = SimClock(world_spec.tick_hz)
