@@ -292,7 +292,8 @@ def extract_loops_detailed(
         n_vertices: resample every loop to this many vertices (None keeps the complex vertices).
         n_sources: initial farthest-point sources.
         refine_rounds: rounds that add vertices of the loops found as sources.
-        all_sources: use every vertex as a source (exact; slow beyond a few thousand points).
+        all_sources: use every vertex as a source (exact; quadratic time and memory, n int32
+            predecessors per vertex: for verification on clouds of a few thousand points).
 
     Returns:
         The extraction.
@@ -370,7 +371,7 @@ def extract_loops_detailed(
     candidates: list[Candidate] = []
     selected: list[tuple[Candidate, bool]] = []
     used_sources: set[int] = set()
-    trees_by_source = {}
+    pred_by_source: dict[int, np.ndarray] = {}  # predecessor rows (int32) to rebuild loops
     cover = np.full(n, np.inf)
     if ann_k.beta1 > 0:
         loop_edges = np.flatnonzero(np.any(ann_k.edge_annotation != 0, axis=1))
@@ -387,8 +388,8 @@ def extract_loops_detailed(
                 batch = np.asarray(new_sources[start : start + 256])
                 trees = shortest_path_trees(graph, batch)
                 cover = np.minimum(cover, trees.dist.min(axis=0))
-                for s in batch:
-                    trees_by_source[int(s)] = trees
+                for row, s in enumerate(batch):
+                    pred_by_source[int(s)] = trees.pred[row].astype(np.int32)
                     used_sources.add(int(s))
                 candidates.extend(per_source_bases(trees, annotated))
 
@@ -416,7 +417,7 @@ def extract_loops_detailed(
             for cand, _through in selected:
                 if len(extra_sources) >= refine_budget:
                     break
-                ids = loop_vertices(trees_by_source[cand.source], cand.source, *edges[cand.edge])
+                ids = loop_vertices(pred_by_source[cand.source], cand.source, *edges[cand.edge])
                 extra_sources.extend(
                     int(x) for x in ids[np.linspace(0, len(ids) - 1, 4, endpoint=False).astype(int)]
                 )
@@ -436,7 +437,7 @@ def extract_loops_detailed(
     t0 = time.perf_counter()
     loops: list[Loop] = []
     for cand, through in selected:
-        ids = loop_vertices(trees_by_source[cand.source], cand.source, *edges[cand.edge])
+        ids = loop_vertices(pred_by_source[cand.source], cand.source, *edges[cand.edge])
         xyz = points[ids]
         aperture, center, normal = _aperture(xyz, points, d)
         vertices = resample_closed(xyz, n_vertices) if n_vertices is not None else xyz.copy()
@@ -491,7 +492,7 @@ def extract_loops(
             complex's vertices).
         n_sources: initial farthest-point shortest-path sources.
         refine_rounds: rounds that add vertices of the loops found so far as sources.
-        all_sources: every vertex as a source: exact shortest basis, quadratic cost.
+        all_sources: every vertex as a source: exact shortest basis, quadratic time and memory.
 
     Returns:
         One loop per element of a Z2 basis of H1 of the complex; graspable through-hole loops first

@@ -262,10 +262,9 @@ def greedy_basis(
     return chosen
 
 
-def loop_vertices(trees: SourceTrees, source: int, u: int, v: int) -> np.ndarray:
-    """Vertex ids of the loop path(LCA, u) + uv + path(v, LCA) (the shared tail to the source cut)."""
-    row = int(np.flatnonzero(trees.sources == source)[0])
-    pred = trees.pred[row]
+def loop_vertices(pred: np.ndarray, source: int, u: int, v: int) -> np.ndarray:
+    """Vertex ids of the loop path(LCA, u) + uv + path(v, LCA): the candidate of ``source``'s tree
+    ``pred`` (scipy predecessor row) closed by edge uv, with the tail the two paths share cut off."""
 
     def up(x: int) -> list[int]:
         path = [x]
