@@ -32,7 +32,7 @@ def boxes_from_workcell(workcell: Any) -> list[Box]:
         raise ValueError("workcell map must be a mapping with a list under 'boxes'")
     boxes = []
     for index, entry in enumerate(workcell["boxes"]):
-        where = f"workcell box {index} ({entry.get('name', '?') if isinstance(entry, dict) else entry!r})"
+        where = f"workcell box {index} ({entry.get('name', '?') if isinstance(entry, dict) else repr(entry)})"
         if not isinstance(entry, dict):
             raise ValueError(f"{where}: must be a mapping")
         try:

@@ -22,7 +22,7 @@ from behaviours.pick_place.motion import _ArmLeaf
 from behaviours.pick_place.vision import HueRange, colour_points, to_hsv
 from skills.control.ik import solve_ik
 from skills.grasping.antipodal import Grasp as GraspCandidate
-from skills.grasping.antipodal import sample_antipodal_grasps
+from skills.grasping.antipodal import estimate_normals, sample_antipodal_grasps
 from skills.perception.pointcloud import voxel_downsample
 
 
@@ -42,6 +42,25 @@ def capture_at(camera: Any, size: list[int] | None) -> Any:
         return camera.capture(segmentation=False)
     finally:
         camera.width, camera.height = saved
+
+
+def complete_hidden_side(
+    points: np.ndarray, normals: np.ndarray, support_height: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Add the side no camera sees to a cloud of an object lying on a support, assuming a round section.
+
+    Two fixed cameras see the top and at most two flanks of an object on a table, so a top-down grasp
+    often has no visible antipodal partner. For an object with a roughly round cross-section (the
+    banana, a lying bottle) the far surface opposite a visible flank point ``p`` with outward normal
+    ``n`` is near ``p - 2 r n``, with ``r`` half the object's height above the support. Only flank points
+    (normals within 45 degrees of horizontal) are mirrored. Returns the completed points and normals.
+    """
+    radius = 0.5 * float(np.max(points[:, 2]) - support_height)
+    flank = np.abs(normals[:, 2]) < np.sqrt(0.5)
+    horizontal = normals[flank] * np.array([1.0, 1.0, 0.0])
+    horizontal /= np.maximum(np.linalg.norm(horizontal, axis=1, keepdims=True), 1e-12)
+    mirrored = points[flank] - 2.0 * radius * horizontal
+    return np.vstack([points, mirrored]), np.vstack([normals, -horizontal])
 
 
 class Grasp(_ArmLeaf, register=False):
@@ -64,6 +83,18 @@ class Grasp(_ArmLeaf, register=False):
             required=False,
             default_value=[320, 240],
             description="[width, height] (px) of the frames the object is seen in ([] = the camera's own)",
+        ),
+        "friction": PortInformation(
+            float,
+            required=False,
+            default_value=0.8,
+            description="finger-object friction coefficient of the force-closure test",
+        ),
+        "complete_hidden_side": PortInformation(
+            bool,
+            required=False,
+            default_value=True,
+            description="when the visible cloud has no antipodal grasp, mirror the flanks (round objects)",
         ),
         "perceive_s": PortInformation(
             float,
@@ -107,6 +138,7 @@ class Grasp(_ArmLeaf, register=False):
         self.phase = "perceive"
         self.since = 0.0
         self.points: list[np.ndarray] = []
+        self.viewpoints: list[np.ndarray] = []
         self.camera_index = 0
         self.grasp: GraspCandidate | None = None
         self.q_pregrasp = np.zeros(7)
@@ -127,7 +159,7 @@ class Grasp(_ArmLeaf, register=False):
             return
         self.colour = HueRange.parse("object", self.get_input("colour"))
         self.phase, self.since = "perceive", self.clock.now
-        self.points, self.camera_index, self.grasp = [], 0, None
+        self.points, self.viewpoints, self.camera_index, self.grasp = [], [], 0, None
         self.robot.open_gripper()
 
     def _resume(self) -> None:
@@ -149,6 +181,7 @@ class Grasp(_ArmLeaf, register=False):
         points = colour_points(frame, to_hsv(frame.rgb), self.colour)
         if len(points):
             self.points.append(points)
+            self.viewpoints.append(frame.transform_camera_to_world[:3, 3])
         self.feedback_message = f"collecting object points ({sum(len(p) for p in self.points)})"
         if self.clock.now - self.since < self.get_input("perceive_s") or self.camera_index < len(cameras):
             return Status.RUNNING
@@ -158,12 +191,27 @@ class Grasp(_ArmLeaf, register=False):
         if not self.points:
             self.feedback_message = "the object is not in view"
             return Status.FAILURE
-        cloud = voxel_downsample(np.vstack(self.points), 0.003)
-        if len(cloud) < 16:
-            self.feedback_message = f"too few object points ({len(cloud)})"
+        # Normals per view, oriented towards the camera that saw the points (single-view surfaces).
+        clouds, normals = [], []
+        for points, eye in zip(self.points, self.viewpoints, strict=True):
+            view = voxel_downsample(points, 0.003)
+            if len(view) >= 16:
+                clouds.append(view)
+                normals.append(estimate_normals(view, viewpoint=eye))
+        if not clouds:
+            self.feedback_message = f"too few object points ({sum(len(p) for p in self.points)})"
             return Status.FAILURE
+        cloud, normal = np.vstack(clouds), np.vstack(normals)
         support = float(np.min(cloud[:, 2]))  # the object rests on a surface at its lowest points
-        candidates = sample_antipodal_grasps(cloud, self.rng, support_height=support)
+        mu = self.get_input("friction")
+        candidates = sample_antipodal_grasps(
+            cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
+        )
+        if not candidates and self.get_input("complete_hidden_side"):
+            cloud, normal = complete_hidden_side(cloud, normal, support)
+            candidates = sample_antipodal_grasps(
+                cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
+            )
         q_now = arm_q(self.robot)
         distance = self.get_input("pregrasp_distance")
         best: tuple[float, GraspCandidate, np.ndarray] | None = None

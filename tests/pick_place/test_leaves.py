@@ -1,0 +1,205 @@
+"""Leaves of the pick-and-place tree, each in the real scene: outcomes measured from physics."""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+import pybullet as p
+import pytest
+
+from behaviours.pick_place.collision import WorkcellChecker, boxes_from_workcell
+from behaviours.pick_place.common import arm_model
+from skills.control.model import PANDA_ARM_JOINTS, ArmModel
+from skills.planning.smoothing import path_is_free
+
+from .conftest import workcell
+
+HOME = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+OVER_TRAY = [0.45, 0.40, 0.30]
+
+
+def _model() -> ArmModel:
+    import os
+
+    import pybullet_data
+
+    return ArmModel(os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf"))
+
+
+def _estimate(position, velocity=(0.0, 0.0, 0.0), radius=0.06) -> dict:
+    return {
+        "names": ["ball"],
+        "positions": [[float(v) for v in position]],
+        "velocities": [[float(v) for v in velocity]],
+        "radii": [radius],
+        "time": 0.0,
+    }
+
+
+def test_danger_near_sees_a_sphere_at_the_elbow_and_a_fast_one_coming(run_tree):
+    elbow = _model().frame_transform_to_world(HOME, "panda_link4")[:3, 3]
+    tree = {"DangerNear": {"spheres": "{spheres}", "hold_s": 0.0}}
+    options = {"spheres": False}
+    near = run_tree(tree, options=options, blackboard={"spheres": _estimate(elbow + [0.0, 0.15, 0.0])})
+    assert near.roots == {"arm": "SUCCESS"}
+    far = elbow + [0.0, 1.0, 0.0]
+    still = run_tree(tree, options=options, blackboard={"spheres": _estimate(far)})
+    assert still.roots == {"arm": "FAILURE"}
+    # 1 m away but coming at 3 m/s: a ghost within the 0.4 s horizon touches the arm.
+    coming = run_tree(tree, options=options, blackboard={"spheres": _estimate(far, (0.0, -3.0, 0.0))})
+    assert coming.roots == {"arm": "SUCCESS"}
+
+
+def test_evade_clears_a_sphere_next_to_the_elbow_and_keeps_the_hand_near(run_tree):
+    model = _model()
+    elbow = model.frame_transform_to_world(HOME, "panda_link4")[:3, 3]
+    hand = model.transform_ee_to_world(HOME)[:3, 3]
+    sphere = elbow + np.array([0.0, 0.13, 0.0])
+    final = {}
+
+    def record(runner):
+        final["q"] = runner.world.robots["arm"].joint_positions(list(PANDA_ARM_JOINTS))
+
+    tree = {"Evade": {"spheres": "{spheres}", "margin": 0.06, "clear_s": 0.3}}
+    result = run_tree(
+        tree,
+        options={"spheres": False},
+        blackboard={"spheres": _estimate(sphere)},
+        max_sim_time=5.0,
+        on_tick=record,
+    )
+    assert result.roots == {"arm": "SUCCESS"}
+
+    def clearance(q: np.ndarray) -> float:
+        """Smallest link-surface to sphere-surface distance (m) minus the 6 cm margin."""
+        starts, ends = model.skeleton_endpoints(q)
+        axis = ends - starts
+        t = np.clip(
+            np.einsum("ij,ij->i", sphere - starts, axis)
+            / np.maximum(np.einsum("ij,ij->i", axis, axis), 1e-12),
+            0,
+            1,
+        )
+        radii = np.array([s.radius for s in model.skeleton])
+        return float(
+            np.min(np.linalg.norm(starts + t[:, None] * axis - sphere, axis=1) - radii - 0.06 - 0.06)
+        )
+
+    q = final["q"]
+    assert clearance(HOME) < 0.0  # the sphere starts inside the margin
+    assert clearance(q) > 0.0
+    assert np.linalg.norm(model.transform_ee_to_world(q)[:3, 3] - hand) < 0.15
+
+
+@pytest.mark.parametrize("planner", ["rrt_connect", "rrt"])
+def test_plan_and_navigate_reach_the_tray_pose_without_touching_the_cell(run_tree, planner):
+    contacts = []
+
+    def record(runner):
+        world = runner.world
+        arm = world.robots["arm"]
+        for body in ("table", "tray", "wall", "plane"):
+            if world.in_contact(arm.body_id, world.body(body)):
+                contacts.append((round(world.sim_time, 2), body))
+
+    tree = {
+        "Sequence": {
+            "memory": True,
+            "children": [
+                {
+                    "Plan": {
+                        "goal_position": OVER_TRAY,
+                        "workcell": "{/shared/workcell}",
+                        "planner": planner,
+                        "holding": False,
+                        "path": "{path}",
+                    }
+                },
+                {"Navigate": {"path": "{path}", "speed": 1.2}},
+            ],
+        }
+    }
+    result = run_tree(tree, options={"spheres": False}, max_sim_time=15.0, on_tick=record)
+    assert result.roots == {"arm": "SUCCESS"}
+    assert contacts == []
+    path = py_trees.blackboard.Blackboard.storage["/arm/path"]
+    model = _model()
+    checker = WorkcellChecker(model, boxes_from_workcell(workcell()))
+    assert path_is_free(path, checker.is_free, resolution=0.005, is_free_batch=checker.is_free_batch)
+    hand = model.transform_ee_to_world(path[-1])
+    assert np.linalg.norm(hand[:3, 3] - OVER_TRAY) < 0.005
+    assert hand[2, 2] < -0.99  # hand pointing down
+
+
+def test_grasp_lifts_the_banana_and_retract_carries_it_up(run_tree):
+    heights = []
+    widths = []
+
+    def record(runner):
+        world = runner.world
+        heights.append(float(world.ground_truth_pose("banana")[0][2]))
+        widths.append(world.robots["arm"].gripper_width())
+
+    tree = {
+        "Sequence": {
+            "memory": True,
+            "children": [
+                {"Grasp": {"colour": [20, 35, 120, 80], "perceive_s": 0.2}},
+                {"Retract": {"height": 0.30}},
+            ],
+        }
+    }
+    result = run_tree(tree, seed=3, options={"spheres": False}, max_sim_time=15.0, on_tick=record)
+    assert result.roots == {"arm": "SUCCESS"}
+    assert heights[-1] - heights[0] > 0.12  # from the table (0.12 m) to about 0.3 m
+    assert 0.02 < widths[-1] < 0.05  # the fingers rest on the banana (3.6 cm thick)
+
+
+def test_workcell_map_matches_the_scene_bodies():
+    """The tree file's static map is the scene's layout: the table and the wall boxes agree with pybullet."""
+    from bt.sim import World
+
+    boxes = {b["name"]: b for b in workcell()["boxes"]}
+    world = World(scene="pick_and_place", seed=0)
+    try:
+        for name in ("table", "wall"):
+            low, high = (np.array(v) for v in p.getAABB(world.body(name), physicsClientId=world.client))
+            box = boxes_from_workcell({"boxes": [boxes[name]]})[0]
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            points = box.centre_world + (corners * box.half_extents) @ box.rotation_box_to_world.T
+            assert np.allclose(points.min(axis=0), low, atol=0.01), name
+            assert np.allclose(points.max(axis=0), high, atol=0.01), name
+        tray_low, tray_high = p.getAABB(world.body("tray"), physicsClientId=world.client)
+        tray = boxes_from_workcell({"boxes": [b for n, b in boxes.items() if n.startswith("tray")]})
+        assert all(np.all(b.centre_world[:2] > np.array(tray_low[:2])) for b in tray)
+        assert all(np.all(b.centre_world[:2] < np.array(tray_high[:2])) for b in tray)
+    finally:
+        world.close()
+
+
+def test_bad_workcell_maps_are_refused_with_the_reason():
+    with pytest.raises(ValueError, match="list under 'boxes'"):
+        boxes_from_workcell({"box": []})
+    with pytest.raises(ValueError, match=r"box 0 \(t\): missing 'half_extents'"):
+        boxes_from_workcell({"boxes": [{"name": "t", "center": [0, 0, 0]}]})
+    with pytest.raises(ValueError, match="must be > 0"):
+        boxes_from_workcell({"boxes": [{"name": "t", "center": [0, 0, 0], "half_extents": [0, 1, 1]}]})
+
+
+def test_checker_sees_the_table_and_the_held_object():
+    model = _model()
+    checker = WorkcellChecker(model, boxes_from_workcell(workcell()))
+    assert checker.is_free(HOME)
+    assert arm_model is not None
+    # Straight down to the table top: the hand sinks into the table box.
+    from behaviours.pick_place.common import pose_down
+    from skills.control.ik import solve_ik
+
+    low = solve_ik(model, pose_down([0.55, -0.30, 0.08]), HOME, np.random.default_rng(0))
+    assert low.success and not checker.is_free(low.q)
+    above = solve_ik(model, pose_down([0.55, -0.30, 0.16]), HOME, np.random.default_rng(0))
+    assert above.success and checker.is_free(above.q)
+    from behaviours.pick_place.collision import HeldObject
+
+    holding = WorkcellChecker(model, boxes_from_workcell(workcell()), held=HeldObject(0.075))
+    assert not holding.is_free(above.q)  # a held object 7.5 cm around the hand would touch the table
