@@ -6,10 +6,12 @@ Pipeline (numpy/scipy, see ``complex_delaunay``, ``complex_annotate``, ``loops_s
 2. ``d`` (``edge_length``) when not given: ``s`` = median nearest-neighbour distance of the cloud; the
    first Betti number ``beta1(d)`` of ``K_d`` is evaluated exactly (Euler characteristic plus spanning
    forests, no linear algebra) on the grid ``d_k = s * 2**(k / 8)``, ``k = 8, 9, ...`` (from ``2 s``) up to
-   ``min(64 s, half the bounding-box diagonal)``. The first ``k`` whose ``beta1`` stays the same on the
-   whole window ``[d_k, 2 d_k]`` (9 grid points, a factor-2 plateau) starts the plateau, and
-   ``d = sqrt(2) * d_k`` (the geometric middle of the window) is used. With no such window, the middle of
-   the longest constant run is used.
+   ``min(64 s, half the bounding-box diagonal)``. The grid splits into maximal runs of constant ``beta1``;
+   the first run spanning at least 5 grid steps (a factor ``2**(5/8) = 1.54`` in ``d``: topology that
+   survives such a change is taken as the object's, not sampling noise) is chosen, and ``d`` is its middle
+   grid point (about the geometric middle, away from both ends), but at most 4 steps (a factor
+   ``sqrt(2)``) above the run's first point, so that long runs do not inflate ``d`` and let loops cut
+   corners. With no such run, the same is applied to the longest run.
 3. Z2 edge annotations of ``K_d`` (puncture along complement regions, collapse free faces, reduce the
    rest; ``complex_annotate``).
 4. Shortest-path trees (scipy Dijkstra) from sources; per source the greedy basis of its candidate loops
@@ -39,7 +41,8 @@ What is guaranteed:
   found so far): if every vertex of the exact through-hole loops lies within graph distance ``r`` of a
   source (``source_cover_radius`` bounds ``r``), the k-th through-hole loop is at most ``L_k + 2 r`` long,
   ``L_k`` the exact k-th length. Bar loops get no bound. It is an approximation in general; on the
-  tests' shapes (torus surface, the mug) it equals the exact result (tests compare both modes).
+  tests' shapes (torus surface, the mug) the through-hole loops equal the exact result and the torus's
+  bar loop is within 2 % (tests compare both modes).
 """
 
 from __future__ import annotations
@@ -70,7 +73,7 @@ from skills.topology.loops_shortest import (
 )
 
 _GRID_STEPS_PER_OCTAVE = 8
-_PLATEAU_OCTAVES = 1
+_PLATEAU_STEPS = 5  # a plateau spans at least 5 grid steps: a factor 2**(5/8) = 1.54 in d
 _MAX_SPACING_FACTOR = 64.0
 
 
@@ -171,16 +174,13 @@ def choose_edge_length(cx: DelaunayComplex, spacing: float, d_high: float) -> tu
     k_values = np.arange(_GRID_STEPS_PER_OCTAVE, max(k_max, _GRID_STEPS_PER_OCTAVE) + 1)
     d_values = spacing * 2.0 ** (k_values / _GRID_STEPS_PER_OCTAVE)
     curve = betti_curve(cx, d_values)
-    window = _GRID_STEPS_PER_OCTAVE * _PLATEAU_OCTAVES
     b1 = curve.beta1
-    for start in range(len(b1) - window):
-        if np.all(b1[start : start + window + 1] == b1[start]):
-            return float(d_values[start + window // 2]), curve
     change = np.flatnonzero(np.diff(b1) != 0)
-    bounds = np.concatenate([[-1], change, [len(b1) - 1]])
-    runs = np.diff(bounds)
-    best = int(np.argmax(runs))
-    middle = (bounds[best] + 1 + bounds[best + 1]) // 2
+    run_first = np.concatenate([[0], change + 1])  # constant runs of beta1 over the grid
+    run_last = np.concatenate([change, [len(b1) - 1]])
+    long_enough = np.flatnonzero(run_last - run_first >= _PLATEAU_STEPS)
+    run = int(long_enough[0]) if len(long_enough) else int(np.argmax(run_last - run_first))
+    middle = min((run_first[run] + run_last[run]) // 2, run_first[run] + _GRID_STEPS_PER_OCTAVE // 2)
     return float(d_values[middle]), curve
 
 

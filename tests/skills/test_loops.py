@@ -226,7 +226,8 @@ def test_ring_one_loop_of_its_circumference():
     points = np.stack([0.08 * np.cos(angle), 0.08 * np.sin(angle), np.zeros(3000)], axis=1) + tube
     loops = extract_loops(points)
     assert len(loops) == 1 and loops[0].graspable
-    assert loops[0].length == pytest.approx(2 * np.pi * 0.08, rel=0.05)
+    # The shortest loop round a noisy ring hugs its inner side: between radius R - 3 sigma and R.
+    assert 2 * np.pi * (0.08 - 3 * 0.002) < loops[0].length < 2 * np.pi * 0.08
 
 
 def test_sphere_has_no_loop():
@@ -309,7 +310,10 @@ def test_default_sources_equal_exact_all_sources(shape):
     assert len(fast.loops) == len(exact.loops) > 0
     for a, b in zip(fast.loops, exact.loops, strict=True):
         assert a.through_hole == b.through_hole
-        assert a.length == pytest.approx(b.length, abs=1e-12)
+        if a.through_hole:  # equal; bar loops carry no guarantee (many near-equal meridians on a torus)
+            assert a.length == pytest.approx(b.length, abs=1e-12)
+        else:
+            assert b.length <= a.length < 1.02 * b.length
 
 
 def test_loops_follow_the_input_frame_and_resample():
