@@ -182,6 +182,7 @@ class Plan(BehaviourWithPorts, register=False):
             self.rng,
             is_free_batch=checker.is_free_batch,
             resolution=0.02,
+            path_resolution=0.005,
             max_iterations=self.get_input("max_iterations"),
             time_limit=float("inf"),
         )
@@ -193,9 +194,14 @@ class Plan(BehaviourWithPorts, register=False):
             self.feedback_message = f"{algorithm.value}: no path after {result.iterations} iterations"
             return Status.FAILURE
         short = shortcut(
-            result.path, checker.is_free, self.rng, iterations=50, is_free_batch=checker.is_free_batch
+            result.path,
+            checker.is_free,
+            self.rng,
+            iterations=50,
+            is_free_batch=checker.is_free_batch,
+            dense_resolution=0.005,
         )
-        smoothed = smooth_path(short, checker.is_free, is_free_batch=checker.is_free_batch, resolution=0.01)
+        smoothed = smooth_path(short, checker.is_free, is_free_batch=checker.is_free_batch, resolution=0.005)
         self.count += 1
         self._set_output("path", smoothed.waypoints)
         self._set_output("plans", self.count)
