@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, PortInformation
+from scipy.spatial.distance import cdist
 
 from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
 from skills.perception.pointcloud import euclidean_clusters, voxel_downsample
-from skills.topology.entanglement import Manipulator, secure_entanglement, secure_pair
+from skills.topology.entanglement import Manipulator, interior_radius, secure_entanglement, secure_pair
 from skills.topology.hook_search import EigenEntanglement, HookProblem, HookSearch
 from skills.topology.loop_geometry import loop_geometry, split_loop_edges
 from skills.topology.loops import extract_loops
@@ -392,7 +393,7 @@ class Entangle(_TeamLeaf, register=False):
         ),
         "t_cap": PortInformation(float, required=False, default_value=0.2, description="largest |T_ij|"),
         "partner_margin": PortInformation(
-            float, required=False, default_value=0.06, description="clearance to partners' chains (m)"
+            float, required=False, default_value=0.09, description="clearance to partners' chains (m)"
         ),
         "max_velocity": PortInformation(float, required=False, default_value=1.0, description="rad/s"),
     }
@@ -462,6 +463,8 @@ class Entangle(_TeamLeaf, register=False):
             stop_on_plateau=single,
         )
         self.loop = loop
+        self.partner_chains = partners
+        self.r_int = interior_radius(loop)
         self.fk = fk
         self.side = side
         self.published = False
@@ -478,12 +481,35 @@ class Entangle(_TeamLeaf, register=False):
             if "plan_chain" in entry
         }
 
+    def _refresh_partners(self, team: dict) -> None:
+        """Give the search the partners' published plans (or current chains) when they changed."""
+        chains = []
+        for entry in self._partners(team).values():
+            key = "plan_chain" if "plan_chain" in entry else "chain"
+            if key in entry:
+                chains.append(np.asarray(entry[key], dtype=float))
+        known = self.partner_chains
+        changed = len(chains) != len(known) or any(
+            np.max(np.linalg.norm(a - b, axis=1)) > 0.01 for a, b in zip(chains, known, strict=True)
+        )
+        if changed:
+            self.search.set_partner_chains(chains)
+            self.partner_chains = chains
+            if self._partner_plans():
+                self.search.check_tree()
+
     def _secure_with_partners(self, chain: np.ndarray) -> bool:
         plans = self._partner_plans()
         if not plans:
             return False
         margin = self.get_input("partner_margin")
         for name, plan in plans.items():
+            # Alg. 3's preliminary hook first (cheap): internal vertices beyond r_int of the other's ends.
+            if (
+                min(cdist(chain[1:-1], plan[[0, -1]]).min(), cdist(plan[1:-1], chain[[0, -1]]).min())
+                <= self.r_int
+            ):
+                continue
             if clearance(chain, plan) <= margin:
                 continue
             if secure_pair(Manipulator(chain, name=self.agent_name), Manipulator(plan, name=name), self.loop):
@@ -496,11 +522,15 @@ class Entangle(_TeamLeaf, register=False):
             return self._update_search()
         return self._update_follow()
 
-    def _start_following(self, path: np.ndarray, gli_value: float) -> None:
+    def _start_following(self, path: np.ndarray, gli_value: float, wait_for: str | None = None) -> None:
+        """Follow ``path``; with ``wait_for``, only once that partner has hooked (the paths were checked
+        against the partner's start and final chains, not against its motion, so the arms move in turn)."""
         self.path = [np.asarray(q, dtype=float) for q in path[1:]] or [np.asarray(path[-1], dtype=float)]
         self.phase = "follow"
+        self.wait_for = wait_for
         length = float(np.sum(np.abs(np.diff(path, axis=0)).max(axis=1))) if len(path) > 1 else 0.0
-        self.deadline = self.clock.now + length / self.get_input("max_velocity") + 4.0
+        self.follow_time = length / self.get_input("max_velocity") + 4.0
+        self.deadline = self.clock.now + self.follow_time
         self._set_output("gli", float(gli_value))
         self._set_output("search_nodes", int(self.search.result().nodes))
         self._set_output("search_seconds", float(self.search_seconds))
@@ -514,6 +544,7 @@ class Entangle(_TeamLeaf, register=False):
             )
             self.feedback_message = "partner agreed to this plan: following it"
             return Status.RUNNING
+        self._refresh_partners(team)
         began = self._wall()
         self.search.step(self.get_input("nodes_per_tick"))
         self.search_seconds += self._wall() - began
@@ -529,7 +560,7 @@ class Entangle(_TeamLeaf, register=False):
             )
             team[self.secured_with]["agreed"] = True
             self._set_output("team_out", team)
-            self._start_following(result.path, result.gli)
+            self._start_following(result.path, result.gli, wait_for=self.secured_with)
             self.feedback_message = (
                 f"secure with {self.secured_with} after {result.nodes} nodes, GLI {result.gli:.3f}"
             )
@@ -555,7 +586,13 @@ class Entangle(_TeamLeaf, register=False):
         return Status.RUNNING
 
     def _update_follow(self) -> Status:
-        self._publish()
+        team = self._publish()
+        if self.wait_for is not None:
+            if not team.get(self.wait_for, {}).get("hooked"):
+                self.deadline = self.clock.now + self.follow_time
+                self.feedback_message = f"waiting for {self.wait_for} to hook first"
+                return Status.RUNNING
+            self.wait_for = None
         target = self.path[0]
         self.robot.set_arm_targets(self.side, target, max_velocity=self.get_input("max_velocity"))
         current = self.robot.joint_positions(self.fk.joint_names)
@@ -565,6 +602,7 @@ class Entangle(_TeamLeaf, register=False):
             if last:
                 speed = float(np.max(np.abs(self.robot.joint_states(self.fk.joint_names).velocities)))
                 if speed < 0.05:
+                    self._publish(hooked=True, hooked_at=float(self.clock.now), withdrawn=False)
                     self.feedback_message = "hooked"
                     return Status.SUCCESS
             else:
@@ -734,40 +772,45 @@ class Transport(_TeamLeaf, register=False):
 
 # ---------------------------------------------------------------------------------------------- Release
 class Release(_TeamLeaf, register=False):
-    """(Tag ``ReleaseHook``: pick-and-place owns ``Release``.) Set the object down and let go: crouch, slide the forearm out along its own axis, lower the arm,
-    step back.
+    """(Tag ``ReleaseHook``: pick-and-place owns ``Release``.) Set the object down and let go: crouch, pull
+    the arm out the way it went in, lower it, step back.
 
-    The withdrawal moves the base along the forearm's measured axis (tip -> elbow), so the arm leaves the
-    loop the way it points rather than sweeping across it (which drags the basket, design §7).
+    The arm leaves along its entangling path reversed (this agent's ``plan_path`` in the team entry, the
+    path Entangle followed), so it slides out of the loop along the forearm's own course instead of
+    sweeping across the handle or dragging it with a base motion (design §7). Arms leave in the reverse
+    order they hooked (Entangle checked each path against the partner's chains in that order).
     """
 
     TAG = "ReleaseHook"
-
     INPUT_PORTS = {
         **_team_port(),
         "posture": PortInformation(
             str, required=False, default_value="crouch", description="set-down posture"
         ),
         "duration": PortInformation(float, required=False, default_value=1.5, description="s to crouch"),
-        "withdraw": PortInformation(
-            float, required=False, default_value=0.14, description="m along the forearm"
-        ),
+        "settle": PortInformation(float, required=False, default_value=0.5, description="s after crouching"),
         "step_back": PortInformation(float, required=False, default_value=0.15, description="m backwards"),
-        "speed": PortInformation(float, required=False, default_value=0.06, description="m/s"),
+        "speed": PortInformation(float, required=False, default_value=0.06, description="step-back m/s"),
+        "arm_velocity": PortInformation(float, required=False, default_value=0.6, description="rad/s"),
         "rest_arm": PortInformation(
             list[float],
             required=False,
-            default_value=[1.45, 0.12, -1.2, -0.45, 0.0],
-            description="arm pose after withdrawal (left-arm signs; mirrored for the right arm)",
+            default_value=[0.4, 1.25, 0.0, -0.05, 0.0],
+            description="arm pose after withdrawal, clear of the object (left-arm signs; mirrored for the right)",
         ),
         "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
     }
     OUTPUT_PORTS = {**_team_out_port()}
 
     def initialise(self) -> None:
+        entry = self.get_input("team").get(self.agent_name, {})
+        if "plan_path" not in entry:
+            raise RuntimeError("no entangling path in the team entry: run Entangle first")
+        self.withdrawal = [np.asarray(q, dtype=float) for q in reversed(entry["plan_path"])]
         self.robot.set_posture(self.get_input("posture"), self.get_input("duration"))
         self.phase = "crouch"
-        self.until = self.clock.now + self.get_input("duration") + 0.5
+        self.until = self.clock.now + self.get_input("duration") + self.get_input("settle")
+        self.joints = self.robot.arm_joints(self._side())
 
     def update(self) -> Status:
         self._publish()
@@ -775,28 +818,32 @@ class Release(_TeamLeaf, register=False):
         if self.phase == "crouch":
             if self.robot.posture_busy or now < self.until:
                 return Status.RUNNING
-            chain = self.robot.skeleton()[f"{self._side()}_arm"]
-            axis = chain[2][:2] - chain[-1][:2]  # hand tip -> elbow: back along the forearm
-            if np.linalg.norm(axis) < 1e-6:
-                raise RuntimeError("the forearm points straight down: no axis to withdraw along")
-            axis = axis / np.linalg.norm(axis)
-            pose = self.robot.base_pose()
-            target = [
-                pose[0] + self.get_input("withdraw") * axis[0],
-                pose[1] + self.get_input("withdraw") * axis[1],
-                pose[2],
-            ]
-            duration = self.robot.follow_base_path([target], self.get_input("speed"))
-            self.phase, self.until = "withdraw", now + duration + 0.3
-            return Status.RUNNING
+            self.phase = "withdraw"
         if self.phase == "withdraw":
-            if self.robot.base_moving or now < self.until:
+            team = self.get_input("team")
+            mine = float(team.get(self.agent_name, {}).get("hooked_at", 0.0))
+            later = [
+                name
+                for name, entry in self._partners(team).items()
+                if float(entry.get("hooked_at", -1.0)) > mine and not entry.get("withdrawn", True)
+            ]
+            if later:  # arms leave in the reverse order they came in (paths were checked that way)
+                self.feedback_message = f"waiting for {', '.join(sorted(later))} to withdraw first"
                 return Status.RUNNING
-            rest = np.asarray(self.get_input("rest_arm"), dtype=float)
-            if self._side() == "right":
-                rest = rest * np.array([1.0, -1.0, -1.0, -1.0, 1.0])
-            self.robot.set_arm_targets(self._side(), rest, max_velocity=1.0)
-            self.phase, self.until = "lower", now + 1.5
+            target = self.withdrawal[0]
+            self.robot.set_arm_targets(self._side(), target, max_velocity=self.get_input("arm_velocity"))
+            if float(np.max(np.abs(self.robot.joint_positions(self.joints) - target))) < 0.05:
+                self.withdrawal.pop(0)
+                if not self.withdrawal:
+                    self._publish(withdrawn=True)
+                    rest = np.asarray(self.get_input("rest_arm"), dtype=float)
+                    if self._side() == "right":
+                        rest = rest * np.array([1.0, -1.0, -1.0, -1.0, 1.0])
+                    self.robot.set_arm_targets(
+                        self._side(), rest, max_velocity=self.get_input("arm_velocity")
+                    )
+                    self.phase, self.until = "lower", now + 1.0
+            self.feedback_message = f"withdrawing: {len(self.withdrawal)} waypoints left"
             return Status.RUNNING
         if self.phase == "lower":
             if now < self.until:

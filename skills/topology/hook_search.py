@@ -291,8 +291,9 @@ class HookSearch:
     for every time it was already expanded; otherwise, RRT-style, the node nearest a random sample),
     proposes ``batch`` children ``step`` rad towards random samples, drops those whose edge from the
     parent breaks a clearance (checked every ``edge_resolution``), scores the rest with eq. (4) in one
-    batched call and drops capped ones. After each round the round's best virtually linked child is
-    given to ``secure`` (the dynamic goal: the cross-agent secure test); True ends the search.
+    batched call and drops capped ones. After each round the round's virtually linked children are given
+    to ``secure`` in order of score (the dynamic goal: the cross-agent secure test); True ends the search.
+    Keep ``secure`` cheap to refuse (e.g. test Alg. 3's preliminary hook distances first).
 
     :meth:`step` runs a bounded number of nodes (a behaviour-tree leaf calls it once per tick);
     :func:`hook_search` runs to the end.
@@ -381,6 +382,54 @@ class HookSearch:
         reach = max(float(np.max(limits[:, 1] - limits[:, 0])), step)
         self.span = 3.0 * reach
 
+    def set_partner_chains(self, partner_chains: Sequence[ArrayLike]) -> None:
+        """Replace the partners' chains (e.g. by their published plans) and re-score every node.
+
+        Nodes that now break the partner clearance or the |T| cap get score ``-inf`` (they stay in the tree
+        as stepping stones but are never the best); the best node is chosen again.
+        """
+        problem = HookProblem(
+            forward_kinematics=self.problem.forward_kinematics,
+            loop=self.problem.loop,
+            joint_limits=self.problem.joint_limits,
+            partner_chains=[np.asarray(c, dtype=np.float64) for c in partner_chains],
+            weights=self.problem.weights,
+            segment_radii=self.problem.segment_radii,
+            obstacle_points=self.problem.obstacle_points,
+            loop_margin=self.problem.loop_margin,
+            partner_margin=self.problem.partner_margin,
+            edge_resolution=self.problem.edge_resolution,
+        )
+        self.problem = problem
+        self.checker = _Checker(problem, self.chains[0].shape[0] - 1)
+        chains = np.asarray(self.chains)
+        result = self._score(chains)
+        valid = self.checker.valid(chains)
+        self.scores = np.where(valid, result.scores, -np.inf).tolist()
+        self.scores[0] = float(result.scores[0])  # the start stays expandable
+        self.best = int(np.argmax(self.scores))
+        self.best_linked = abs(_virtual_linking(self.chains[self.best], problem.loop)) > 0.5
+        self.last_growth_node = len(self.configs)
+
+    def check_tree(self) -> bool:
+        """Give ``secure`` every virtually linked node already in the tree (best score first).
+
+        Call it when the goal changed (a partner published a plan): a node grown earlier may already
+        secure the loop with it. Returns :attr:`found_secure`; ends the search when found.
+        """
+        if self.secure_test is None or self.found_secure:
+            return self.found_secure
+        chains = np.asarray(self.chains)
+        linked = np.flatnonzero(
+            (np.abs(_virtual_linking_batch(chains, self.problem.loop)) > 0.5) & np.isfinite(self.scores)
+        )
+        for node in linked[np.argsort(-np.asarray(self.scores)[linked], kind="stable")]:
+            if self.secure_test(self.chains[int(node)]):
+                self.best, self.best_linked, self.found_secure = int(node), True, True
+                self.reason = "secure"
+                break
+        return self.found_secure
+
     def _score(self, chains: NDArray[np.float64]):
         return score_candidates(chains, self.problem.loop, self.problem.partner_chains, self.problem.weights)
 
@@ -449,7 +498,7 @@ class HookSearch:
         children = children[edge_ok]
         result = self._score(child_chains)
         linking = np.abs(_virtual_linking_batch(child_chains, problem.loop)) > 0.5
-        round_best_linked = -1
+        linked_nodes: list[int] = []
         sign = problem.weights.target_sign
         for index in np.flatnonzero(~result.capped):
             self.configs.append(children[index])
@@ -462,18 +511,20 @@ class HookSearch:
             linked = bool(linking[index])
             if linked:
                 self.good.append(children[index])
-                if round_best_linked < 0 or self.scores[node] > self.scores[round_best_linked]:
-                    round_best_linked = node
+                linked_nodes.append(node)
             if self.scores[node] > self.scores[self.best]:
                 if sign * (self.glis[node] - self.glis[self.best]) > self.plateau_tolerance:
                     self.last_growth_node = node
                 self.best = node
                 self.best_linked = linked
             self.best_history.append(self.glis[self.best])
-        # The dynamic goal: the round's best virtually linked node secures the loop with the partners.
-        if round_best_linked >= 0 and self.secure_test is not None:
-            if self.secure_test(self.chains[round_best_linked]):
-                self.best, self.best_linked, self.found_secure = round_best_linked, True, True
+        # The dynamic goal: a virtually linked node of this round (best score first) that secures the loop
+        # with the partners ends the search.
+        if linked_nodes and self.secure_test is not None:
+            for node in sorted(linked_nodes, key=lambda n: -self.scores[n]):
+                if self.secure_test(self.chains[node]):
+                    self.best, self.best_linked, self.found_secure = node, True, True
+                    break
 
     def result(self, node: int | None = None) -> HookSearchResult:
         """The path to the best node (or ``node``), shortcut with every edge re-checked."""

@@ -1,0 +1,133 @@
+"""SecureCheck on constructed chains: Algorithm 3 across two agents, SUCCESS only when secure."""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from behaviours.basket import SecureCheck
+from bt.build import AgentContext
+
+
+def handle_loop() -> np.ndarray:
+    """A basket handle's hole: arch over x in [-0.121, 0.121] (plane y = 0) closed along the rim (z = 0.2)."""
+    t = np.linspace(np.pi, 0.0, 25)
+    arch = np.column_stack([0.121 * np.cos(t), np.zeros_like(t), 0.20 + 0.12 * np.sin(t)])
+    rim_x = np.linspace(0.121, -0.121, 9)[1:-1]
+    return np.concatenate([arch, np.column_stack([rim_x, np.zeros_like(rim_x), np.full_like(rim_x, 0.20)])])
+
+
+def arm_chain(side: float, forearm_direction: float) -> np.ndarray:
+    """Torso top -> shoulder -> elbow -> wrist -> hand tip of a NAO facing the handle from x = side * 0.185.
+
+    The forearm runs horizontally under the arch, 9 cm from its centre, along ``forearm_direction`` in y.
+    """
+    torso = np.array([side * 0.185, -forearm_direction * 0.064, 0.315])
+    shoulder = torso + np.array([0.0, forearm_direction * 0.098, 0.0])
+    elbow = np.array([side * 0.089, shoulder[1] + forearm_direction * 0.015, 0.257])
+    wrist = elbow + np.array([0.0, -forearm_direction * 0.056, 0.0])
+    tip = elbow + np.array([0.0, -forearm_direction * 0.114, 0.0])
+    return np.stack([torso, shoulder, elbow, wrist, tip])
+
+
+class ChainRobot:
+    """Stands in for a robot: a fixed base pose and a fixed left-arm chain."""
+
+    def __init__(self, chain: np.ndarray, base: list[float]) -> None:
+        self.chain = chain
+        self.base = np.asarray(base, dtype=float)
+
+    def arm_joints(self, side: str) -> list[str]:
+        return [f"{side}{i}" for i in range(5)]
+
+    def base_pose(self) -> np.ndarray:
+        return self.base.copy()
+
+    def skeleton(self) -> dict[str, np.ndarray]:
+        return {"left_arm": self.chain.copy()}
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+
+def run_pair(chains: list[np.ndarray], timeout: float = 1.0) -> tuple[list[Status], str]:
+    """Tick two SecureCheck leaves like the runner does (an exception is FAILURE); return statuses, a reason."""
+    py_trees.blackboard.Blackboard.clear()
+    py_trees.blackboard.Blackboard.set("/test/loop", handle_loop())
+    clock = Clock()
+    nodes = []
+    for agent, chain, base in zip(("a", "b"), chains, ([-0.185, 0, 0], [0.185, 0, np.pi]), strict=True):
+        node = SecureCheck(name=f"check_{agent}")
+        py_trees.blackboard.Blackboard.set(f"/{agent}/timeout", timeout)
+        node.setup_ports(
+            port_remappings={
+                "loop": "/test/loop",
+                "team": "/shared/team",
+                "team_out": "/shared/team",
+                "timeout": f"/{agent}/timeout",
+                "reason": f"/{agent}/reason",
+            },
+            subtree_namespace=f"/{agent}",
+        )
+        node.setup(robot=ChainRobot(chain, base), clock=clock, agent=AgentContext(agent, f"/{agent}"))
+        nodes.append(node)
+    statuses = [Status.RUNNING, Status.RUNNING]
+    reason = ""
+    while clock.now <= timeout + 0.2 and Status.RUNNING in statuses:
+        for index, node in enumerate(nodes):
+            if statuses[index] != Status.RUNNING:
+                continue
+            try:
+                node.tick_once()
+                statuses[index] = node.status
+                reason = reason or (node.feedback_message if node.status == Status.SUCCESS else "")
+            except RuntimeError as error:
+                statuses[index], reason = Status.FAILURE, str(error)
+        clock.now += 0.05
+    return statuses, reason
+
+
+def test_forearms_under_the_handle_pointing_opposite_ways_are_secure():
+    statuses, reason = run_pair([arm_chain(-1.0, -1.0), arm_chain(1.0, 1.0)])
+    assert statuses == [Status.SUCCESS, Status.SUCCESS], reason
+    assert "face away" in reason
+
+
+@pytest.mark.parametrize(
+    ("second", "why"),
+    [
+        (arm_chain(1.0, -1.0), "common direction"),  # both forearms point the same way: the handle slides off
+        (arm_chain(1.0, 1.0) + [0.0, 0.2, 0.0], "virtually linked"),  # the second arm misses the handle
+    ],
+)
+def test_insecure_pairs_fail_after_the_timeout(second, why):
+    statuses, reason = run_pair([arm_chain(-1.0, -1.0), second], timeout=0.5)
+    assert statuses == [Status.FAILURE, Status.FAILURE]
+    assert why in reason
+
+
+def test_a_lone_agent_waits_for_its_partner_then_fails():
+    py_trees.blackboard.Blackboard.clear()
+    py_trees.blackboard.Blackboard.set("/test/loop", handle_loop())
+    clock = Clock()
+    node = SecureCheck(name="alone")
+    py_trees.blackboard.Blackboard.set("/a/timeout", 0.3)
+    node.setup_ports(
+        port_remappings={
+            "loop": "/test/loop",
+            "team": "/shared/team",
+            "team_out": "/shared/team",
+            "timeout": "/a/timeout",
+        },
+        subtree_namespace="/a",
+    )
+    node.setup(robot=ChainRobot(arm_chain(-1.0, -1.0), [0, 0, 0]), clock=clock, agent=AgentContext("a", "/a"))
+    node.tick_once()
+    assert node.status == Status.RUNNING and "waiting for 1 partner" in node.feedback_message
+    clock.now = 0.5
+    with pytest.raises(RuntimeError, match="not secure: waiting"):
+        node.tick_once()
