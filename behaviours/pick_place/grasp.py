@@ -115,12 +115,12 @@ class Grasp(_ArmLeaf, register=False):
             float, required=False, default_value=40.0, description="finger force while holding (N per finger)"
         ),
         "joint_speed": PortInformation(
-            float, required=False, default_value=1.0, description="joint-space speed of the approach (rad/s)"
+            float, required=False, default_value=1.5, description="joint-space speed of the approach (rad/s)"
         ),
         "speed": PortInformation(
             float,
             required=False,
-            default_value=0.10,
+            default_value=0.15,
             description="end-effector speed while descending and lifting (m/s)",
         ),
     }
@@ -213,6 +213,7 @@ class Grasp(_ArmLeaf, register=False):
                 cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
             )
         q_now = arm_q(self.robot)
+        centroid = np.mean(np.vstack(clouds), axis=0)
         distance = self.get_input("pregrasp_distance")
         best: tuple[float, GraspCandidate, np.ndarray] | None = None
         for candidate in candidates[:12]:
@@ -232,8 +233,10 @@ class Grasp(_ArmLeaf, register=False):
             )
             if not above.success:
                 continue
-            # Rank by score, then by how far the arm must turn (the two closing directions are equivalent).
-            merit = candidate.score - 0.02 * float(np.linalg.norm(above.q - q_now))
+            # Rank by score, then by how far the grasp is from the middle of the object (an end grasp lets
+            # a long object swing and slip) and how far the arm must turn (both closing directions work).
+            off_centre = float(np.linalg.norm(transform[:2, 3] - centroid[:2]))
+            merit = candidate.score - 3.0 * off_centre - 0.02 * float(np.linalg.norm(above.q - q_now))
             if best is None or merit > best[0]:
                 best = (merit, candidate, above.q)
         if best is None:

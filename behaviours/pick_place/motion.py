@@ -14,6 +14,7 @@ from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
 
 from behaviours.pick_place.common import (
     SphereEstimates,
+    arm_dq,
     arm_model,
     arm_q,
     hold_arm,
@@ -206,7 +207,7 @@ class Evade(_ArmLeaf, register=False):
             float, required=False, default_value=0.06, description="safety clearance of the danger check (m)"
         ),
         "horizon": PortInformation(
-            float, required=False, default_value=0.4, description="look-ahead of the velocity ghosts (s)"
+            float, required=False, default_value=0.3, description="look-ahead of the velocity ghosts (s)"
         ),
         "max_joint_speed": PortInformation(
             float, required=False, default_value=2.0, description="largest joint speed of the evasion (rad/s)"
@@ -242,7 +243,9 @@ class Evade(_ArmLeaf, register=False):
         q = arm_q(self.robot)
         spheres = _spheres(self, now)
         margin, horizon = self.get_input("margin"), self.get_input("horizon")
-        report = danger_report(self.model, q, spheres, margin=margin, horizon=horizon)
+        report = danger_report(
+            self.model, q, spheres, margin=margin, horizon=horizon, joint_velocities=arm_dq(self.robot)
+        )
         self._set_output("clearance", float(report.clearance))
         if report.danger:
             self.safe_since = now
@@ -317,7 +320,7 @@ class Reach(_ArmLeaf, register=False):
         q = arm_q(self.robot)
         jacobian, error, position_error, angle_error = pose_task(self.model, q, self.target)
         self.feedback_message = f"{position_error * 100:.1f} cm to go"
-        if position_error <= self.get_input("tolerance") and angle_error <= 0.05:
+        if position_error <= self.get_input("tolerance") and angle_error <= 0.1:
             return Status.SUCCESS
         speed = self.get_input("speed") * period
         scale = min(
@@ -334,8 +337,8 @@ class Reach(_ArmLeaf, register=False):
                 scale * error,
                 gradient,
                 beta=self.get_input("beta"),
-                max_nullspace_step=1.0 * period,
-                damping=1e-2,
+                max_nullspace_step=0.3 * period,
+                damping=1e-3,
             )
         else:
             dq = damped_pseudoinverse(jacobian, 1e-2) @ (scale * error)

@@ -13,7 +13,7 @@ import numpy as np
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
 
-from behaviours.pick_place.common import SphereEstimates, arm_model, arm_q, require_robot
+from behaviours.pick_place.common import SphereEstimates, arm_dq, arm_model, arm_q, require_robot
 from skills.control.model import ArmModel
 from skills.control.safety import DangerReport, check_danger
 
@@ -30,26 +30,46 @@ def danger_report(
     horizon: float,
     n_ghosts: int = 8,
     held_radius: float = HELD_OBJECT_RADIUS,
+    joint_velocities: np.ndarray | None = None,
 ) -> DangerReport:
-    """Check every link ellipsoid and the held-object ball against the spheres and their ghosts."""
-    starts, ends = model.skeleton_endpoints(q)
+    """Check every link ellipsoid and the held-object ball against the spheres and their ghosts.
+
+    With ``joint_velocities`` (rad/s) the arm's own motion is predicted too: at a few times up to the
+    horizon the arm at ``q + t dq`` is checked against the spheres at ``t`` (a motion that carries the arm
+    into a sphere's way is a danger even while the sphere is still clear of the arm where it stands).
+    """
     if not len(spheres):
         return DangerReport(False, float("inf"), -1, -1, float("inf"))
     link_radii = np.array([segment.radius for segment in model.skeleton])
-    grasp = model.transform_ee_to_world(q)[:3, 3]
-    return check_danger(
-        starts,
-        ends,
-        spheres.positions,
-        spheres.radii,
-        spheres.velocities,
-        link_radii=link_radii,
-        margin=margin,
-        horizon=horizon,
-        n_ghosts=n_ghosts,
-        extra_balls_world=grasp[None, :],
-        extra_radii=held_radius,
-    )
+
+    def check(q_arm: np.ndarray, centres: np.ndarray, ghosts: int) -> DangerReport:
+        starts, ends = model.skeleton_endpoints(q_arm)
+        grasp = model.transform_ee_to_world(q_arm)[:3, 3]
+        return check_danger(
+            starts,
+            ends,
+            centres,
+            spheres.radii,
+            spheres.velocities,
+            link_radii=link_radii,
+            margin=margin,
+            horizon=horizon if ghosts else 0.0,
+            n_ghosts=ghosts,
+            extra_balls_world=grasp[None, :],
+            extra_radii=held_radius,
+        )
+
+    worst = check(q, spheres.positions, n_ghosts)
+    if joint_velocities is None or worst.danger:
+        return worst
+    for t in np.linspace(0.0, horizon, 4)[1:]:
+        q_then = model.clamp(q + t * np.asarray(joint_velocities, float))
+        report = check(q_then, spheres.positions + t * spheres.velocities, 0)
+        if report.danger:
+            return DangerReport(True, float(t), report.sphere_index, report.link_index, report.clearance)
+        if report.clearance < worst.clearance:
+            worst = DangerReport(False, worst.time_to_contact, -1, -1, report.clearance)
+    return worst
 
 
 def ghost_spheres(
@@ -77,7 +97,7 @@ class DangerNear(BehaviourWithPorts, register=False):
             float, required=False, default_value=0.05, description="safety clearance around every link (m)"
         ),
         "horizon": PortInformation(
-            float, required=False, default_value=0.4, description="look-ahead of the velocity ghosts (s)"
+            float, required=False, default_value=0.3, description="look-ahead of the velocity ghosts (s)"
         ),
         "hold_s": PortInformation(
             float,
@@ -121,6 +141,7 @@ class DangerNear(BehaviourWithPorts, register=False):
             spheres,
             margin=self.get_input("margin"),
             horizon=self.get_input("horizon"),
+            joint_velocities=arm_dq(self.robot),
         )
         self._set_output("clearance", float(report.clearance))
         now = self.clock.now

@@ -36,7 +36,7 @@ class SphereTrack:
         self,
         measurement: SphereMeasurement,
         time: float,
-        acceleration_std: float = 10.0,
+        acceleration_std: float = 6.0,
         measurement_std: float = 0.003,
     ) -> None:
         self.filter = cv2.KalmanFilter(6, 3, 0, cv2.CV_64F)
@@ -178,11 +178,12 @@ class Track(BehaviourWithPorts, register=False):
                     self.tracks[name] = SphereTrack(measurement, frame.sim_time)
                 else:
                     track.correct(measurement, frame.sim_time)
-                recorder = getattr(self.world, "record_estimate", None)
-                if recorder is not None:
-                    recorder(name, self.tracks[name].position)
-        for track in self.tracks.values():
+        # The world scores what the tree will use (scene criteria); it never feeds anything back.
+        recorder = getattr(self.world, "record_estimate", None)
+        for name, track in self.tracks.items():
             track.predict(now)
+            if recorder is not None:
+                recorder(name, track.position)
         names = sorted(self.tracks)
         self._set_output(
             "spheres",
