@@ -153,8 +153,9 @@ class Scan(_TeamLeaf, register=False):
     Renders the camera's RGB-D frame, deprojects it to the world (camera pose = the robot's odometry),
     drops the ground and points near the robots, shares the cloud with the team and, once ``views``
     agents have shared theirs, merges them: voxel grid, Euclidean clusters (the object is the largest),
-    ``extract_loops``, graspable loops only, and of those the one whose plane stands most upright (the
-    arms pass through it horizontally: the seed's approach heuristic from the loop normal). Then the plane
+    ``extract_loops``, graspable loops only, and of those the upright ones (plane normal within ~64 deg
+    of horizontal: the arms pass through horizontally, the seed's approach heuristic from the loop
+    normal), the highest one (the arms reach over the object; a tunnel under it is not for them). Then the plane
     fit, the vertical split of the loop's edges between the agents (F: E -> A), and the grasp pose: on the
     loop's long horizontal axis, ``stand_off`` from its centre at this agent's end, facing the centre,
     shifted ``sideways`` so the hooking arm's shoulder is beside the loop plane.
@@ -264,7 +265,12 @@ class Scan(_TeamLeaf, register=False):
         ]
         if not loops:
             raise RuntimeError(f"no graspable loop on the object ({len(cloud)} points)")
-        loop = min(loops, key=lambda candidate: abs(candidate.normal[2])).vertices
+        # Arms pass through horizontally: an upright loop (a flat one, e.g. the rim of an opening, cannot be
+        # entered that way); of those the highest (arms reach over the object, not under it).
+        upright = [candidate for candidate in loops if abs(candidate.normal[2]) < 0.9]
+        if not upright:
+            raise RuntimeError(f"no upright graspable loop among {len(loops)} graspable loops")
+        loop = max(upright, key=lambda candidate: float(candidate.vertices[:, 2].mean())).vertices
         names = list(bases)
         assignment = split_loop_edges(
             loop_geometry(loop), np.array([[b[0], b[1], 0.0] for b in bases.values()]), mode="vertical"
@@ -396,6 +402,12 @@ class Entangle(_TeamLeaf, register=False):
             float, required=False, default_value=0.09, description="clearance to partners' chains (m)"
         ),
         "max_velocity": PortInformation(float, required=False, default_value=1.0, description="rad/s"),
+        "hook_margin": PortInformation(
+            float,
+            required=False,
+            default_value=0.0,
+            description="extra distance (m) beyond Alg. 3's r_int a plan must keep (perception error)",
+        ),
     }
     OUTPUT_PORTS = {
         **_team_out_port(),
@@ -426,6 +438,10 @@ class Entangle(_TeamLeaf, register=False):
         segment_weights = np.asarray(self.get_input("segment_weights"), dtype=float)
         if segment_weights.shape != (chain.shape[0] - 1,):
             raise ValueError(f"segment_weights needs {chain.shape[0] - 1} values")
+        team = {k: dict(v) for k, v in self.get_input("team").items()}
+        for stale in ("plan_chain", "plan_path", "plan_gli", "agreed", "hooked", "hooked_at", "withdrawn"):
+            team.get(self.agent_name, {}).pop(stale, None)  # a retry starts afresh
+        self._set_output("team_out", team)
         team = self._publish()
         partners = [
             np.asarray(e["chain"], dtype=float) for e in self._partners(team).values() if "chain" in e
@@ -465,6 +481,7 @@ class Entangle(_TeamLeaf, register=False):
         self.loop = loop
         self.partner_chains = partners
         self.r_int = interior_radius(loop)
+        self.hook_margin = float(self.get_input("hook_margin"))
         self.fk = fk
         self.side = side
         self.published = False
@@ -505,10 +522,8 @@ class Entangle(_TeamLeaf, register=False):
         margin = self.get_input("partner_margin")
         for name, plan in plans.items():
             # Alg. 3's preliminary hook first (cheap): internal vertices beyond r_int of the other's ends.
-            if (
-                min(cdist(chain[1:-1], plan[[0, -1]]).min(), cdist(plan[1:-1], chain[[0, -1]]).min())
-                <= self.r_int
-            ):
+            spread = min(cdist(chain[1:-1], plan[[0, -1]]).min(), cdist(plan[1:-1], chain[[0, -1]]).min())
+            if spread <= self.r_int + self.hook_margin:
                 continue
             if clearance(chain, plan) <= margin:
                 continue

@@ -14,17 +14,20 @@ Sequence:
         edge_owner: "{/shared/loop_edges}"
         grasp_pose: "{grasp_pose}"
     - Walk: {goal: "{grasp_pose}", speed: 0.1, team: "{/shared/team}", team_out: "{/shared/team}"}
-    - Sync:
-        barrier: at_basket
+    - Retry:
+        attempts: 3
         child:
-          Entangle:
-            loop: "{/shared/loop}"
-            object_cloud: "{/shared/basket_cloud}"
-            edge_owner: "{/shared/loop_edges}"
-            team: "{/shared/team}"
-            team_out: "{/shared/team}"
-            search_nodes: "{search_nodes}"
-            search_seconds: "{search_seconds}"
+          Sync:
+            barrier: at_basket
+            child:
+              Entangle:
+                loop: "{/shared/loop}"
+                object_cloud: "{/shared/basket_cloud}"
+                edge_owner: "{/shared/loop_edges}"
+                team: "{/shared/team}"
+                team_out: "{/shared/team}"
+                search_nodes: "{search_nodes}"
+                search_seconds: "{search_seconds}"
     - SecureCheck: {loop: "{/shared/loop}", team: "{/shared/team}", team_out: "{/shared/team}", secure: "{/shared/secure}"}
     - Sync:
         barrier: lift

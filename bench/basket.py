@@ -1,0 +1,215 @@
+"""Basket carry benchmark: success over perturbed seeds, sim/wall ratio, Entangle search time per agent.
+
+1. The demo scenario (``trees/basket_carry.yaml``) over ``--seeds`` perturbed seeds with ``bt.batch``
+   (basket pose +-3 cm / +-15 deg and depth noise differ per seed): success rate with its 95 % interval,
+   failure reasons, and the ratio of simulated to wall-clock time per episode.
+2. The Entangle leaf's search alone, per agent, on the same seeds: both robots scan from their observing
+   poses through their cameras (the Scan leaf), are placed at the grasp poses Scan computed (the walk is
+   skipped to time the search only), and run Entangle in the full joint space of the arm and, as the
+   comparison of the same run, in the eigen-entanglement subspace (PCA of good hooking configurations
+   collected on ``--train-seeds`` other seeds, >= 80 % variance). Wall time inside the search, nodes,
+   and whether the pair agreed on a secure entanglement.
+
+Goals (issue 6): >= 90 % success, >= 10x faster than real time, <= 0.5 s median search. Timing figures
+depend on the machine's load (the project's machine is shared by several engineers): read them with that.
+
+    /work/venv/bin/python bench/basket.py --seeds 20 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import py_trees
+from py_trees.common import Status
+
+from behaviours.basket import Entangle, Scan
+from bt import batch
+from bt.build import AgentContext
+from bt.clock import SimClock
+from bt.sim import World
+from skills.topology.hook_search import eigen_entanglement
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIO = REPO / "trees" / "basket_carry.yaml"
+AGENTS = ("left", "right")
+READY = {
+    "left": [0.4, 1.25, 0.0, -0.05, 0.0],
+    "right": [0.4, -1.25, 0.0, 0.05, 0.0],
+}
+
+
+def _leaf(cls: type, agent: str, world: World, clock: SimClock, **ports: object) -> object:
+    node = cls(name=f"{cls.__name__}_{agent}")
+    remap = {}
+    for index, (port, value) in enumerate(ports.items()):
+        if isinstance(value, str) and value.startswith("{/"):
+            remap[port] = value[1:-1]
+        else:
+            key = f"/{agent}/__bench/{index}_{port}"
+            py_trees.blackboard.Blackboard.set(key, value)
+            remap[port] = key
+    node.setup_ports(port_remappings=remap, subtree_namespace=f"/{agent}")
+    node.setup(
+        world=world,
+        robot=world.robots[agent],
+        agent=AgentContext(agent, f"/{agent}"),
+        clock=clock,
+        rng=world.rng,
+    )
+    return node
+
+
+def _tick(nodes: list, world: World, clock: SimClock, max_time: float) -> list[Status]:
+    deadline = clock.now + max_time
+    statuses = [Status.RUNNING] * len(nodes)
+    while clock.now < deadline and Status.RUNNING in statuses:
+        for index, node in enumerate(nodes):
+            if statuses[index] == Status.RUNNING:
+                try:
+                    node.tick_once()
+                    statuses[index] = node.status
+                except RuntimeError:
+                    statuses[index] = Status.FAILURE
+        world.step(12)
+        clock.sync_to(world.step_count)
+    return statuses
+
+
+def search_episode(seed: int, eigen: dict) -> dict:
+    """Scan, place at the grasp poses, Entangle (search phase timed); returns per-agent figures."""
+    py_trees.blackboard.Blackboard.clear()
+    team = {"team": "{/shared/team}", "team_out": "{/shared/team}"}
+    with World(scene="basket_carry", seed=seed) as world:
+        for agent in AGENTS:
+            robot = world.add_robot(agent, {"model": "nao", "posture": "crouch"})
+            robot.reset_joint_positions(
+                dict(zip(robot.arm_joints("left"), READY["left"], strict=True))
+                | dict(zip(robot.arm_joints("right"), READY["right"], strict=True))
+            )
+        world.ready()
+        clock = SimClock(world.physics_hz)
+        world.step(48)
+        clock.sync_to(world.step_count)
+        scans = [
+            _leaf(
+                Scan,
+                agent,
+                world,
+                clock,
+                shared_loop="{/shared/loop}",
+                loop="{/shared/loop}",
+                object_cloud="{/shared/cloud}",
+                edge_owner="{/shared/owner}",
+                grasp_pose=f"{{/{agent}/grasp}}",
+                **team,
+            )
+            for agent in AGENTS
+        ]
+        if _tick(scans, world, clock, 1.0) != [Status.SUCCESS, Status.SUCCESS]:
+            return {"seed": seed, "ok": False, "seconds": [], "nodes": [], "good": np.zeros((0, 5))}
+        for agent in AGENTS:
+            world.robots[agent].reset_base_pose(*py_trees.blackboard.Blackboard.get(f"/{agent}/grasp"))
+        world.step(24)
+        clock.sync_to(world.step_count)
+        entangles = [
+            _leaf(
+                Entangle,
+                agent,
+                world,
+                clock,
+                loop="{/shared/loop}",
+                object_cloud="{/shared/cloud}",
+                edge_owner="{/shared/owner}",
+                eigen=eigen,
+                **team,
+            )
+            for agent in AGENTS
+        ]
+        statuses = _tick(entangles, world, clock, 12.0)
+        good = np.concatenate([leaf.search.result().good_configurations for leaf in entangles])
+        return {
+            "seed": seed,
+            "ok": statuses == [Status.SUCCESS, Status.SUCCESS],
+            "seconds": [leaf.search_seconds for leaf in entangles],
+            "nodes": [len(leaf.search.configs) for leaf in entangles],
+            "good": good,
+        }
+
+
+def _median(values: list[float]) -> float:
+    return float(statistics.median(values)) if values else float("nan")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20, help="evaluation seeds 0..N-1")
+    parser.add_argument(
+        "--train-seeds", type=int, default=6, help="seeds 1000.. for the eigen-entanglement PCA"
+    )
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--skip-batch", action="store_true", help="only the search comparison")
+    args = parser.parse_args()
+    print(f"basket carry bench: {args.seeds} seeds; machine load {os.getloadavg()[0]:.1f} (2 cores, shared)")
+
+    if not args.skip_batch:
+        with tempfile.TemporaryDirectory() as out:
+            todo = batch.plan(str(SCENARIO), range(args.seeds), [{}], [], out)
+            rows = batch.execute(todo, out, workers=args.workers)
+        (summary,) = batch.summarise(rows)
+        ratios = [r["sim_time"] / r["wall_time"] for r in rows if r["wall_time"] > 0]
+        ok_ratios = [r["sim_time"] / r["wall_time"] for r in rows if r["success"] and r["wall_time"] > 0]
+        print(f"\n1. demo scenario over perturbed seeds (bt.batch, {args.workers} workers)")
+        print(f"{'metric':<38}{'value':>14}{'goal':>12}")
+        print(f"{'success rate':<38}{summary.rate:>13.0%} {'>= 90 %':>11}")
+        print(f"{'  95 % interval':<38}{f'[{summary.low:.0%}, {summary.high:.0%}]':>14}")
+        print(f"{'sim/wall, median over episodes':<38}{_median(ratios):>13.1f}x {'>= 10x':>11}")
+        print(f"{'sim/wall, median over successes':<38}{_median(ok_ratios):>13.1f}x")
+        print(
+            f"{'sim time of a success, median (s)':<38}{summary.median_sim_time_success or float('nan'):>14.1f}"
+        )
+        for reason, count in sorted(summary.failures.items(), key=lambda kv: -kv[1]):
+            print(f"  {count} x {reason}")
+        for row in rows:
+            if not row["success"]:
+                print(f"  seed {row['seed']}: {row['failure']}; criteria {row['criteria']}")
+
+    print("\n2. Entangle search per agent (wall time inside the search; walk skipped)")
+    training = [search_episode(1000 + seed, {}) for seed in range(args.train_seeds)]
+    good = np.concatenate([t["good"] for t in training if len(t["good"])])
+    basis = eigen_entanglement(good, variance=0.8)
+    print(
+        f"eigen-entanglement: {len(good)} good configurations from {args.train_seeds} training seeds, "
+        f"{basis.components.shape[0]} of 5 components keep {basis.explained.sum():.0%} of the variance"
+    )
+    results = {"full joint space": [], "eigen subspace": []}
+    for seed in range(args.seeds):
+        results["full joint space"].append(search_episode(seed, {}))
+        results["eigen subspace"].append(search_episode(seed, basis.as_dict()))
+    print(
+        f"{'search':<20}{'agreed':>9}{'median s':>10}{'p90 s':>8}{'max s':>8}{'median nodes':>14}{'goal':>10}"
+    )
+    medians = {}
+    for name, episodes in results.items():
+        seconds = [s for e in episodes for s in e["seconds"]]
+        nodes = [n for e in episodes for n in e["nodes"]]
+        agreed = sum(e["ok"] for e in episodes)
+        medians[name] = _median(seconds)
+        print(
+            f"{name:<20}{f'{agreed}/{len(episodes)}':>9}{_median(seconds):>10.3f}"
+            f"{float(np.percentile(seconds, 90)) if seconds else float('nan'):>8.3f}"
+            f"{max(seconds) if seconds else float('nan'):>8.3f}{_median(nodes):>14.0f}{'<= 0.5 s':>10}"
+        )
+    ratio = medians["full joint space"] / medians["eigen subspace"]
+    print(f"eigen subspace vs full space: {ratio:.2f}x the speed (median search time)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,78 @@
+"""The demo scenario end to end on a fixed seed, judged from physics (design §8), not from leaf statuses.
+
+Ground truth (basket pose, robot skeletons, contacts) is read here, in the test, on every tick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+
+from skills.topology.entanglement import virtual_linking
+
+SEED = 0
+
+
+def test_basket_carry_meets_design_section_8_from_physics(kit):
+    ticks: list[dict] = []
+
+    def on_tick(runner) -> None:
+        world = runner.world
+        basket = world.scene.basket
+        robots = list(world.robots.values())
+        ticks.append(
+            {
+                "t": runner.now,
+                "transform": basket.transform_basket_to_world(),
+                "touching": [bool(world.contacts("basket", r.name)) for r in robots],
+                "robots_touch": bool(world.contacts(robots[0].name, robots[1].name)),
+                "chains": [r.skeleton()["left_arm"] for r in robots],
+                "handle": basket.handle_centerline(),
+            }
+        )
+
+    final: dict = {}
+
+    def inspect(runner) -> None:
+        final["criteria"] = runner.world.criteria()
+        final["goal"] = np.asarray(runner.scenario.agents["left"].blackboard["carry_goal"], dtype=float)
+        team = py_trees.blackboard.Blackboard.get("/shared/team")
+        final["secure_at"] = {agent: team[agent].get("secure_at") for agent in ("left", "right")}
+
+    roots = kit.run_scenario(
+        kit.REPO / "trees" / "basket_carry.yaml", seed=SEED, on_tick=on_tick, inspect=inspect
+    )
+    assert roots == {"left": "SUCCESS", "right": "SUCCESS"}
+
+    positions = np.array([tick["transform"][:3, 3] for tick in ticks])
+    rest = positions[0]
+    heights = positions[:, 2] - rest[2]
+    lifted = heights > 0.01
+    first_lift = int(np.argmax(lifted))
+    assert lifted.any()
+    # Secure before lifting: both agents' SecureCheck (Alg. 3 on the perceived loop) passed before the
+    # basket first left the floor, and at that moment each measured forearm chain is through the true
+    # handle hole (closed tip -> torso it links the ground-truth handle loop). (Alg. 3 itself is not
+    # re-run on the ground-truth loop: its escape-direction step depends on where the loop is closed
+    # under the handle, which the perceived loop and the centre line do differently.)
+    assert all(t is not None and t <= ticks[first_lift]["t"] for t in final["secure_at"].values())
+    tick = ticks[first_lift - 1]
+    for chain in tick["chains"]:
+        assert abs(virtual_linking(chain, tick["handle"]).number) == 1
+    # Lifted >= 5 cm and carried >= 1 m horizontally while up.
+    assert heights.max() >= 0.05
+    carried = np.hypot(*(positions[lifted][:, :2] - rest[:2]).T).max()
+    assert carried >= 1.0
+    # Never dropped: whenever it is more than 2 cm up, a robot holds it (checked every tick).
+    for index in np.flatnonzero(heights > 0.02):
+        assert any(ticks[index]["touching"]), f"basket airborne and untouched at t={ticks[index]['t']:.2f}"
+    # No robot-robot contact in any physics step (the scene counts them) or at any tick.
+    assert final["criteria"]["robot_robot_contact_steps"] == 0
+    assert not any(tick["robots_touch"] for tick in ticks)
+    # Set down: on the floor, upright, at rest near the goal, let go.
+    last = ticks[-1]
+    assert abs(heights[-1]) < 0.005
+    assert last["transform"][2, 2] > np.cos(np.radians(3.0))
+    assert np.linalg.norm(positions[-1] - positions[-10]) < 0.002
+    assert np.hypot(*(positions[-1, :2] - final["goal"])) < 0.15
+    assert not any(last["touching"])
