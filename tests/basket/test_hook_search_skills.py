@@ -1,0 +1,148 @@
+"""The skills under the carry: the modified-RRT hook search, eigen-entanglement, the formation profile."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
+from skills.topology.hook_search import EigenEntanglement, HookProblem, eigen_entanglement, hook_search
+from skills.topology.scoring import EntanglementWeights
+from skills.topology.writhe import gli, segment_distances
+
+RING_CENTRE = np.array([0.25, 0.0, 0.0])
+
+
+def ring(count: int = 24, radius: float = 0.1) -> np.ndarray:
+    """A wire ring in the x-z plane around RING_CENTRE (it crosses z = 0 at x = 0.15 and 0.35)."""
+    t = np.linspace(0.0, 2 * np.pi, count, endpoint=False)
+    return RING_CENTRE + radius * np.column_stack([np.cos(t), np.zeros_like(t), np.sin(t)])
+
+
+def planar_arm(q: np.ndarray) -> np.ndarray:
+    """A three-link arm in the z = 0 plane, base at the origin (links 0.22, 0.12, 0.12 m)."""
+    angles = np.cumsum(q)
+    steps = np.array([0.22, 0.12, 0.12])[:, None] * np.column_stack(
+        [np.cos(angles), np.sin(angles), 0 * angles]
+    )
+    return np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+
+
+def problem(**overrides) -> HookProblem:
+    options = dict(
+        forward_kinematics=planar_arm,
+        loop=ring(),
+        joint_limits=np.array([[-1.5, 1.5], [-2.5, 2.5], [-2.5, 2.5]]),
+        weights=EntanglementWeights(t_cap=0.3, target_sign=1.0),
+        segment_radii=np.array([0.01, 0.01, 0.01]),
+    )
+    options.update(overrides)
+    return HookProblem(**options)
+
+
+def _closed_linking(chain: np.ndarray) -> float:
+    return gli(chain, ring(), closed_a=True, closed_b=True)
+
+
+START = np.array([0.6, 0.0, 0.0])  # the straight arm above the ring's plane y = 0, clear of it
+
+
+@pytest.mark.parametrize(
+    ("start", "sign"), [(START, 1.0), (-START, -1.0)]
+)  # the mirror image links the other way
+def test_search_hooks_the_ring_with_the_wanted_sign_along_a_collision_free_path(start, sign):
+    chosen = problem(weights=EntanglementWeights(t_cap=0.3, target_sign=sign))
+    result = hook_search(chosen, start, np.random.default_rng(3), max_nodes=3000)
+    assert result.found and result.reason == "plateau"
+    assert np.rint(_closed_linking(result.chain)) == sign  # through the ring, in the rewarded direction
+    assert np.sign(result.gli) == sign and abs(result.gli) > 0.2
+    assert np.allclose(result.path[0], start)
+    assert np.allclose(result.path[-1], result.configuration)
+    # Every edge, re-checked finely here, keeps the segments' radius away from the wire.
+    for a, b in zip(result.path[:-1], result.path[1:], strict=True):
+        for t in np.linspace(0.0, 1.0, 30):
+            assert segment_distances(planar_arm(a + t * (b - a)), ring(), closed_b=True).min() > 0.01
+    # The best node's GLI grew from the start's (the history follows the best-scoring node).
+    assert result.gli_history[-1] * sign > result.gli_history[0] * sign + 0.2
+
+
+def test_the_secure_test_ends_the_search_as_soon_as_it_holds():
+    calls = []
+
+    def secure(chain: np.ndarray) -> bool:
+        calls.append(chain)
+        return abs(_closed_linking(chain)) > 0.5
+
+    result = hook_search(problem(), START, np.random.default_rng(4), secure=secure, max_nodes=3000)
+    assert result.reason == "secure" and result.secure
+    assert abs(_closed_linking(result.chain)) > 0.5
+    assert calls and all(abs(_closed_linking(c)) > 0.5 for c in calls)  # only linked nodes are offered
+
+
+def test_a_budget_too_small_reports_budget_not_success():
+    result = hook_search(problem(), START, np.random.default_rng(5), max_nodes=10)
+    assert result.reason == "budget" and not result.found and result.nodes <= 20
+
+
+def test_start_inside_the_clearance_or_outside_the_limits_is_refused():
+    with pytest.raises(ValueError, match="clearance"):
+        hook_search(problem(segment_radii=np.array([0.3, 0.3, 0.3])), START, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="outside the joint limits"):
+        hook_search(problem(), np.array([3.0, 0.0, 0.0]), np.random.default_rng(0))
+
+
+def test_eigen_entanglement_keeps_the_components_that_explain_eighty_percent():
+    rng = np.random.default_rng(0)
+    plane = np.linalg.qr(rng.normal(size=(5, 2)))[0]
+    data = 0.3 + rng.normal(size=(200, 2)) * [1.0, 0.5] @ plane.T + rng.normal(scale=0.05, size=(200, 5))
+    basis = eigen_entanglement(data, variance=0.8)
+    assert basis.components.shape == (2, 5) and basis.explained.sum() >= 0.8
+    assert np.allclose(basis.components @ basis.components.T, np.eye(2), atol=1e-9)
+    # The principal plane is the one the data were drawn on.
+    assert np.allclose(np.abs(np.linalg.svd(plane.T @ basis.components.T)[1]), 1.0, atol=0.02)
+    start = np.zeros(5)
+    span = basis.subspace_through(start)
+    assert span.shape == (5, 3) and np.allclose(span.T @ span, np.eye(3), atol=1e-9)
+    towards = basis.mean - start
+    assert np.allclose(span @ (span.T @ towards), towards)  # the mean is reachable from the start
+    assert EigenEntanglement.from_dict(basis.as_dict()).components == pytest.approx(basis.components)
+    with pytest.raises(ValueError, match="identical"):
+        eigen_entanglement(np.ones((4, 5)))
+    with pytest.raises(ValueError, match="variance"):
+        eigen_entanglement(data, variance=1.5)
+
+
+def test_search_in_an_eigen_subspace_stays_in_it():
+    full = hook_search(problem(), START, np.random.default_rng(6), max_nodes=3000)
+    good = full.good_configurations
+    assert len(good) > 5
+    basis = eigen_entanglement(good, variance=0.8)
+    result = hook_search(problem(), START, np.random.default_rng(7), subspace=basis, max_nodes=3000)
+    span = basis.subspace_through(START)
+    offsets = result.path - START
+    assert np.allclose(span @ (span.T @ offsets.T), offsets.T, atol=1e-9)
+    assert result.found
+
+
+def test_trapezoid_profile_integrates_to_its_distance_and_formation_feedback_closes_the_gap():
+    profile = TrapezoidProfile(distance=1.2, max_speed=0.1, acceleration=0.1)
+    times = np.linspace(0.0, profile.duration, 20001)
+    speeds = np.array([profile.velocity(t) for t in times])
+    assert speeds.max() == pytest.approx(0.1, abs=1e-6)
+    assert np.trapezoid(speeds, times) == pytest.approx(1.2, abs=1e-4)
+    assert profile.position(profile.duration) == 1.2 and profile.position(
+        profile.duration / 2
+    ) == pytest.approx(0.6)
+    short = TrapezoidProfile(distance=0.01, max_speed=0.1, acceleration=0.1)
+    assert short.peak_speed < 0.1 and short.position(short.duration) == pytest.approx(0.01)
+    gains = FormationGains(track=0.0, distance=2.0, max_correction=1.0)
+    nominal = formation_velocity(profile, [1.0, 0.0], 5.0, [0.0, 0.0], [0.0, 0.0], [[0.4, 0.0]], [0.4], gains)
+    assert nominal == pytest.approx([profile.velocity(5.0), 0.0])
+    drifted = formation_velocity(
+        profile, [1.0, 0.0], 5.0, [0.0, 0.0], [0.0, 0.0], [[0.43, 0.0]], [0.4], gains
+    )
+    assert drifted[0] - nominal[0] == pytest.approx(
+        0.5 * 2.0 * 0.03
+    )  # half the 3 cm error, toward the partner
+    with pytest.raises(ValueError):
+        formation_velocity(profile, [0.0, 0.0], 0.0, [0, 0], [0, 0], [], [], gains)
