@@ -10,8 +10,9 @@ Semantics (design §3):
 - A party that can no longer arrive breaks the barrier: its root ended, its Sync node was halted, or a
   waiting party's ``timeout`` (sim seconds) ran out. The waiting parties return FAILURE in the next tick and
   the reason goes to the trace.
-- Every release or break ends a *generation*; the next arrivals join a fresh one, so a barrier works inside
-  Repeat or Retry.
+- Every release or break ends a *generation*. Generations are counted per party (an agent's n-th
+  engagement joins the n-th meeting), so a barrier works inside Repeat or Retry, and a party that reaches a
+  meeting that already broke fails at once with the original reason.
 
 Barriers are resolved by the runner *between* ticks through a :class:`BarrierHub`. The embedded
 :class:`LocalBarrierHub` keeps everything in this process; a cross-process backend implements the same
@@ -92,19 +93,32 @@ class BarrierHub(abc.ABC):
 
 
 @dataclass
-class _Barrier:
-    parties: frozenset[str]
-    mode: SyncMode
-    generation: int = 0
+class _Meeting:
+    """One generation of a barrier: the n-th time its parties meet."""
+
     engaged: set[str] = field(default_factory=set)
     arrived: dict[str, float] = field(default_factory=dict)  # agent -> arrival sim time
     deadlines: dict[str, float] = field(default_factory=dict)  # agent -> sim time at which it gives up
     withdrawn: dict[str, str] = field(default_factory=dict)  # agent -> reason
+
+
+@dataclass
+class _Barrier:
+    parties: frozenset[str]
+    mode: SyncMode
+    meetings_joined: dict[str, int] = field(default_factory=dict)  # agent -> meetings engaged so far
+    open: dict[int, _Meeting] = field(default_factory=dict)
     outcomes: dict[int, Outcome] = field(default_factory=dict)
 
 
 class LocalBarrierHub(BarrierHub):
-    """Barriers for agents that tick in one process (the embedded default)."""
+    """Barriers for agents that tick in one process (the embedded default).
+
+    Generations are counted per party: an agent's n-th engagement with a barrier joins its n-th meeting.
+    So a party that reaches a meeting which already broke (a peer failed, timed out or was halted before
+    it got there) fails at once with the original reason instead of waiting for a meeting nobody else
+    will attend; and parties that go round a Repeat or Retry together meet again in the next generation.
+    """
 
     def __init__(self) -> None:
         self._barriers: dict[str, _Barrier] = {}
@@ -125,29 +139,39 @@ class LocalBarrierHub(BarrierHub):
         except KeyError:
             raise KeyError(f"barrier '{barrier}' was not declared") from None
 
+    def _meeting(self, ticket: Ticket) -> _Meeting | None:
+        state = self._get(ticket.barrier)
+        if ticket.generation in state.outcomes:
+            return None
+        return state.open.setdefault(ticket.generation, _Meeting())
+
     def engage(self, barrier: str, agent: str) -> Ticket:
         state = self._get(barrier)
         if agent not in state.parties:
             raise ValueError(f"agent '{agent}' is not a party of barrier '{barrier}'")
-        state.engaged.add(agent)
-        return Ticket(barrier, agent, state.generation)
+        generation = state.meetings_joined.get(agent, 0)
+        state.meetings_joined[agent] = generation + 1
+        ticket = Ticket(barrier, agent, generation)
+        meeting = self._meeting(ticket)
+        if meeting is not None:
+            meeting.engaged.add(agent)
+        return ticket
 
     def arrive(self, ticket: Ticket, now: float, timeout: float | None) -> None:
-        state = self._get(ticket.barrier)
-        if ticket.generation != state.generation:
-            return  # that generation already ended; the party reads its outcome
-        state.arrived[ticket.agent] = now
+        meeting = self._meeting(ticket)
+        if meeting is None:
+            return  # that meeting already ended; the party reads its outcome
+        meeting.arrived[ticket.agent] = now
         if timeout is not None:
-            state.deadlines[ticket.agent] = now + timeout
+            meeting.deadlines[ticket.agent] = now + timeout
         self._events.append(
             {"barrier": ticket.barrier, "event": "arrive", "agent": ticket.agent, "generation": ticket.generation}
         )
 
     def withdraw(self, ticket: Ticket, reason: str) -> None:
-        state = self._get(ticket.barrier)
-        if ticket.generation != state.generation:
-            return
-        state.withdrawn.setdefault(ticket.agent, reason)
+        meeting = self._meeting(ticket)
+        if meeting is not None:
+            meeting.withdrawn.setdefault(ticket.agent, reason)
 
     def outcome(self, ticket: Ticket) -> Outcome | None:
         return self._get(ticket.barrier).outcomes.get(ticket.generation)
@@ -157,44 +181,45 @@ class LocalBarrierHub(BarrierHub):
 
     def resolve(self, now: float) -> None:
         for name, state in self._barriers.items():
-            if not state.engaged:
-                continue
-            reason = self._break_reason(state, now)
-            if reason is not None:
-                self._end_generation(name, state, Outcome(False, reason))
-            elif set(state.arrived) >= state.parties:
-                self._end_generation(name, state, Outcome(True))
+            for generation in sorted(state.open):
+                meeting = state.open[generation]
+                if not meeting.engaged:
+                    continue
+                reason = self._break_reason(state, meeting, now)
+                if reason is not None:
+                    self._end_meeting(name, state, generation, Outcome(False, reason))
+                elif set(meeting.arrived) >= state.parties:
+                    self._end_meeting(name, state, generation, Outcome(True))
 
-    def _break_reason(self, state: _Barrier, now: float) -> str | None:
-        if state.withdrawn:
-            agent = sorted(state.withdrawn)[0]
-            return f"{agent} {state.withdrawn[agent]}"
-        for agent in sorted(state.deadlines):
-            if now >= state.deadlines[agent] - 1e-9:
-                missing = sorted(state.parties - set(state.arrived))
-                waited = now - state.arrived[agent]
-                return f"{agent} timed out after {waited:.3f} s waiting for {', '.join(missing)}"
-        gone = sorted((state.parties - set(state.arrived)) & self._ended)
+    def _break_reason(self, state: _Barrier, meeting: _Meeting, now: float) -> str | None:
+        if meeting.withdrawn:
+            agent = sorted(meeting.withdrawn)[0]
+            return f"{agent} {meeting.withdrawn[agent]}"
+        missing = sorted(state.parties - set(meeting.arrived))
+        if not missing:
+            return None  # everyone is here: it releases, whatever the deadlines say
+        expired = [(deadline, agent) for agent, deadline in meeting.deadlines.items() if now >= deadline - 1e-9]
+        if expired:
+            _, agent = min(expired)
+            waited = now - meeting.arrived[agent]
+            return f"{agent} timed out after {waited:.3f} s waiting for {', '.join(missing)}"
+        gone = [agent for agent in missing if agent in self._ended]
         if gone:
             return f"{', '.join(gone)} ended without reaching the barrier"
         return None
 
-    def _end_generation(self, name: str, state: _Barrier, outcome: Outcome) -> None:
-        state.outcomes[state.generation] = outcome
+    def _end_meeting(self, name: str, state: _Barrier, generation: int, outcome: Outcome) -> None:
+        state.outcomes[generation] = outcome
+        del state.open[generation]
         event: dict[str, Any] = {
             "barrier": name,
             "event": "release" if outcome.released else "break",
-            "generation": state.generation,
+            "generation": generation,
             "parties": sorted(state.parties),
         }
         if outcome.reason:
             event["reason"] = outcome.reason
         self._events.append(event)
-        state.generation += 1
-        state.engaged.clear()
-        state.arrived.clear()
-        state.deadlines.clear()
-        state.withdrawn.clear()
 
     def drain_events(self) -> list[dict[str, Any]]:
         events, self._events = self._events, []

@@ -193,3 +193,30 @@ def test_trace_records_break_reason_as_json(load_scenario, tmp_path):
     lines = open(trace).read().splitlines()
     summary = json.loads(lines[-1])
     assert summary["type"] == "summary" and summary["roots"] == {"a": "FAILURE", "b": "RUNNING"}
+
+
+def test_a_party_arriving_after_the_barrier_broke_fails_with_the_reason(load_scenario, tmp_path):
+    gives_up = """
+    Selector:
+      name: root
+      memory: true
+      children:
+        - Sync: {barrier: b, mode: finish, child: Fail}
+        - Running
+    """
+    agents = {"quitter": gives_up, "late": _party(1.0, mode="finish")}
+    result, trace = _run(load_scenario, _scenario(agents, max_sim_time=5.0), tmp_path)
+    assert result.roots["late"] == "FAILURE"  # not left waiting until max_sim_time
+    ticks = _ticks(trace)
+    late_fail = next(r["t"] for r in ticks if r.get("agents", {}).get("late", {}).get("late/root") == "FAILURE")
+    assert late_fail == pytest.approx(1.0)  # it fails on reaching the broken meeting, without running its child
+    reasons = {e.get("reason") for r in ticks for e in r.get("barriers", []) if e["event"] == "break"}
+    assert reasons == {"quitter failed before the barrier"}
+
+
+def test_everyone_arriving_by_the_deadline_releases(load_scenario, tmp_path):
+    agents = {"a": _party(0.0, timeout="1.0"), "b": _party(1.0)}
+    result, trace = _run(load_scenario, _scenario(agents), tmp_path)
+    assert result.exit_code == 0
+    events = [e["event"] for r in _ticks(trace) for e in r.get("barriers", [])]
+    assert "break" not in events and events.count("release") == 1
