@@ -242,6 +242,8 @@ class Loader:
                 if spec is not None:
                     agents[agent_name] = spec
         self._raise_if_errors()
+        for agent in agents.values():
+            self._check_rearming(agent.root)
         barriers = self._check_barriers(agents)
         self._raise_if_errors()
         return Scenario(path, name, world, agents, shared, barriers)
@@ -802,6 +804,34 @@ class Loader:
         return spec
 
     # -- cross-agent checks -------------------------------------------------------------------------------
+    def _check_rearming(self, root: NodeSpec) -> None:
+        """A Sync that finished must not be ticked again from the start by an ancestor, or it re-arms.
+
+        That happens when a memory=false Sequence/Selector re-ticks its children from the first one while a
+        later child runs, and when a Parallel re-ticks children that already succeeded (synchronise false).
+        """
+
+        def visit(node: NodeSpec, rearming: NodeSpec | None) -> None:
+            if node.tag == "Sync" and rearming is not None:
+                if rearming.tag == "Parallel":
+                    why, hint = "a Parallel without 'synchronise: true' re-ticks it", "set synchronise: true"
+                else:
+                    why = f"a {rearming.tag} with 'memory: false' re-ticks it while a later child runs"
+                    hint = "use memory: true, or make the Sync (or its branch) the last child"
+                self._err(node.loc, f"this Sync would re-arm its barrier after finishing: {why}", node.path, hint,
+                          related=[(rearming.loc, f"{rearming.path} re-ticks it")])
+            for index, child in enumerate(node.children):
+                culprit = rearming
+                if node.tag in ("Sequence", "Selector") and node.params.get("memory") is False:
+                    if index < len(node.children) - 1:
+                        culprit = culprit or node
+                elif node.tag == "Parallel" and not node.params.get("synchronise") and \
+                        node.params.get("policy") != "success_on_one":
+                    culprit = culprit or node
+                visit(child, culprit)
+
+        visit(root, None)
+
     def _check_barriers(self, agents: dict[str, AgentSpec]) -> dict[str, tuple[frozenset[str], SyncMode]]:
         uses: dict[str, list[tuple[str, NodeSpec]]] = {}
         for agent in agents.values():

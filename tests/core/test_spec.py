@@ -298,11 +298,38 @@ SEQ_BA = SEQ_AB.replace("barrier: a", "barrier: X").replace("barrier: b", "barri
 PAR_AB = """
 Parallel:
   policy: success_on_all
+  synchronise: true
   children:
     - Sync: {barrier: a, child: Succeed}
     - Sync: {barrier: b, child: Succeed}
 """
 PAR_BA = PAR_AB.replace("barrier: a", "barrier: X").replace("barrier: b", "barrier: a").replace("X", "b")
+
+
+@pytest.mark.parametrize(
+    ("parent", "message"),
+    [
+        ("Parallel: {policy: success_on_all, children: [SYNC, {Wait: {duration: 1.0}}]}",
+         "a Parallel without 'synchronise: true' re-ticks it"),
+        ("Sequence: {memory: false, children: [SYNC, {Wait: {duration: 1.0}}]}",
+         "a Sequence with 'memory: false' re-ticks it while a later child runs"),
+        ("Sequence: {memory: false, children: [{Sequence: {memory: true, children: [SYNC]}}, Running]}",
+         "a Sequence with 'memory: false' re-ticks it while a later child runs"),
+    ],
+)
+def test_a_sync_that_an_ancestor_would_retick_is_refused(write, registry, parent, message):
+    tree = parent.replace("SYNC", "{Sync: {barrier: a, child: Succeed}}")
+    with pytest.raises(SpecErrors) as info:
+        load(registry, write(_two_agents(tree, SEQ_AB)))
+    texts = [e.message for e in info.value.errors]
+    assert any(message in t and "re-arm" in t for t in texts), texts
+
+
+def test_a_sync_last_in_a_reactive_sequence_is_fine(write, registry):
+    reactive = "Sequence: {memory: false, children: [Succeed, {Sync: {barrier: a, child: Succeed}}]}"
+    other = "Sync: {barrier: a, child: Succeed}"
+    scenario = load(registry, write(_two_agents(reactive, other)))
+    assert Runner(scenario).run().exit_code == 0
 
 
 def test_a_consistent_barrier_order_is_no_deadlock(write, registry):
