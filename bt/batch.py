@@ -8,10 +8,12 @@ very same episode function runs as Ray tasks, so results are identical for the s
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
 import os
+import signal
 import statistics
 import sys
 import time
@@ -72,6 +74,8 @@ def parse_seeds(text: str) -> list[int]:
         raise SpecErrors([SpecError(where, "seeds are A:B, a comma list, or a count")]) from None
     if not seeds:
         raise SpecErrors([SpecError(where, "no seeds in that range")])
+    if min(seeds) < 0:
+        raise SpecErrors([SpecError(where, "seeds are >= 0")])
     return seeds
 
 
@@ -101,8 +105,9 @@ def _trace_name(params: dict[str, Any], seed: int) -> str:
     if not params:
         return f"seed{seed:05d}.jsonl"
     label = "_".join(f"{k.split('.')[-1]}={v}" for k, v in sorted(params.items()))
-    safe = "".join(c if c.isalnum() or c in "=._-" else "-" for c in label)
-    return os.path.join(safe, f"seed{seed:05d}.jsonl")
+    safe = "".join(c if c.isalnum() or c in "=._-" else "-" for c in label)[:80]
+    digest = hashlib.sha1(json.dumps(params, sort_keys=True).encode()).hexdigest()[:8]
+    return os.path.join(f"{safe}_{digest}", f"seed{seed:05d}.jsonl")
 
 
 def plan(scenario: str, seeds: Iterable[int], grid: list[dict[str, Any]], fixed: Sequence[str], out: str,
@@ -136,6 +141,11 @@ def run_episode(episode: Episode) -> dict[str, Any]:
     except SpecErrors as exc:
         record.update(success=False, exit_code=2, exit_reason="invalid", failure=exc.errors[0].format(),
                       roots={}, criteria={}, sim_time=0.0, ticks=0, wall_time=time.perf_counter() - started)
+        return record
+    except Exception as exc:  # noqa: BLE001 - one broken episode must not end the batch
+        record.update(success=False, exit_code=1, exit_reason="crashed", failure=f"crashed: {type(exc).__name__}",
+                      error=f"{type(exc).__name__}: {exc}", roots={}, criteria={}, sim_time=0.0, ticks=0,
+                      wall_time=time.perf_counter() - started)
         return record
     success = result.success if result.success is not None else result.exit_code == 0
     record.update(
@@ -194,6 +204,31 @@ def failure_reason(records: list[dict[str, Any]], result: dict[str, Any]) -> str
     if false_criteria:
         return "criteria: " + ", ".join(sorted(false_criteria))
     return str(result.get("exit_reason", "unknown"))
+
+
+CONFIG_FILE = "batch.json"
+
+
+def batch_config(scenario: str, fixed: Sequence[str], plugins: Sequence[str], max_sim_time: float | None) -> dict:
+    """What besides (params, seed) decides an episode's result; --resume requires it unchanged."""
+    return {"scenario": os.path.abspath(scenario), "set": list(fixed), "plugins": list(plugins),
+            "max_sim_time": max_sim_time}
+
+
+def check_config(out: str, config: dict[str, Any]) -> str | None:
+    """Record the batch's configuration in OUT, or say how it differs from the one recorded there."""
+    path = os.path.join(out, CONFIG_FILE)
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as handle:
+            recorded = json.load(handle)
+        changed = [k for k in sorted(set(recorded) | set(config)) if recorded.get(k) != config.get(k)]
+        if changed:
+            return ", ".join(f"{k}: {recorded.get(k)!r} then, {config.get(k)!r} now" for k in changed)
+        return None
+    os.makedirs(out, exist_ok=True)
+    with open(path, "w", encoding="utf-8") as handle:
+        json.dump(config, handle, indent=2)
+    return None
 
 
 def read_results(out: str) -> list[dict[str, Any]]:
@@ -324,7 +359,15 @@ def execute(episodes: list[Episode], out: str, *, workers: int = 1, ray_address:
     """
     os.makedirs(out, exist_ok=True)
     results: list[dict[str, Any]] = []
-    with open(os.path.join(out, EPISODES_FILE), "a", encoding="utf-8") as sink:
+    path = os.path.join(out, EPISODES_FILE)
+    if os.path.exists(path) and os.path.getsize(path) > 0:
+        with open(path, "rb") as handle:
+            handle.seek(-1, os.SEEK_END)
+            torn = handle.read(1) != b"\n"
+        if torn:  # a hard kill left half a line: end it so the next result starts on its own line
+            with open(path, "a", encoding="utf-8") as handle:
+                handle.write("\n")
+    with open(path, "a", encoding="utf-8") as sink:
 
         def keep(row: dict[str, Any]) -> None:
             sink.write(json.dumps(row, sort_keys=True) + "\n")
@@ -340,11 +383,17 @@ def execute(episodes: list[Episode], out: str, *, workers: int = 1, ray_address:
     return results
 
 
+def _ignore_interrupts() -> None:
+    """Workers leave Ctrl-C to the parent, which stops the batch and keeps what finished."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _execute_local(episodes: list[Episode], workers: int, keep: Callable[[dict[str, Any]], None],
                    should_stop: Callable[[], bool]) -> None:
     if not episodes:
         return
-    pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=get_context("spawn"),
+                               initializer=_ignore_interrupts)
     pending: set[Future] = set()
     queue = list(episodes)
     try:

@@ -55,6 +55,7 @@ class BuiltTree:
     leaves: list[tuple[str, py_trees.behaviour.Behaviour]]
     constants: dict[str, Any]  # blackboard key -> literal value
     errors: list[dict[str, Any]] = field(default_factory=list)
+    started: list[str] = field(default_factory=list)  # leaves initialised since the last trace line
 
     def write_constants(self) -> None:
         """Put the literal port values on the blackboard (call after a blackboard reset)."""
@@ -73,7 +74,7 @@ def build_agent(agent: AgentSpec, barriers: dict[str, tuple[frozenset[str], Any]
     root = builder.node(agent.root)
     built = BuiltTree(agent.name, root, builder.paths, builder.nodes, builder.leaves, builder.constants)
     for path, node in builder.leaves:
-        _guard(node, path, built.errors)
+        _guard(node, path, built.errors, built.started)
     return built
 
 
@@ -171,8 +172,12 @@ class _Builder:
         return node
 
 
-def _guard(node: py_trees.behaviour.Behaviour, path: str, sink: list[dict[str, Any]]) -> None:
-    """Make a leaf's exceptions into FAILURE plus an error record (node path, message, where)."""
+def _guard(node: py_trees.behaviour.Behaviour, path: str, sink: list[dict[str, Any]], started: list[str]) -> None:
+    """Make a leaf's exceptions into FAILURE plus an error record (node path, message, where).
+
+    Every start of the leaf (its ``initialise``) is appended to ``started``, so a trace shows re-runs that
+    end with the same status as before (a retried Plan, a repeated Evade).
+    """
     initialise, update, terminate = node.initialise, node.update, node.terminate
     pending: list[BaseException] = []
 
@@ -184,6 +189,7 @@ def _guard(node: py_trees.behaviour.Behaviour, path: str, sink: list[dict[str, A
         sink.append({"path": path, "phase": phase, "error": message, "where": where})
 
     def guarded_initialise() -> None:
+        started.append(path)
         pending.clear()
         try:
             initialise()
@@ -195,10 +201,14 @@ def _guard(node: py_trees.behaviour.Behaviour, path: str, sink: list[dict[str, A
         if pending:
             return Status.FAILURE
         try:
-            return update()
+            status = update()
         except Exception as exc:  # noqa: BLE001
             record(exc, "update")
             return Status.FAILURE
+        if not isinstance(status, Status):
+            record(TypeError(f"update() returned {status!r}, not a py_trees Status"), "update")
+            return Status.FAILURE
+        return status
 
     def guarded_terminate(new_status: Status) -> None:
         try:

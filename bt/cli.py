@@ -246,6 +246,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.file}: error: 'bt run' takes a scenario file (with 'world' and 'agents'); "
               "this is a tree file", file=sys.stderr)
         return EXIT_INVALID
+    if loaded.world.scene == "none" and (args.record or args.snapshot or args.gui):
+        flag = "--record" if args.record else "--snapshot" if args.snapshot else "--gui"
+        print(f"{args.file}: error: {flag} needs a physics world; this scenario has world scene 'none'",
+              file=sys.stderr)
+        return EXIT_INVALID
     status = _StatusLine(not args.quiet)
     runner = Runner(
         loaded,
@@ -296,6 +301,16 @@ def cmd_batch(args: argparse.Namespace) -> int:
         print(f"{args.out}: error: already holds {len(done)} episode results; use --resume to continue, "
               "or another --out", file=sys.stderr)
         return EXIT_INVALID
+    if done:
+        mismatch = batch.check_config(args.out, batch.batch_config(args.file, args.set, args.plugin,
+                                                                    args.max_sim_time))
+        if mismatch:
+            print(f"{args.out}: error: these results were made with another configuration ({mismatch}); "
+                  "resume with the same scenario, --set, --plugin and --max-sim-time, or use another --out",
+                  file=sys.stderr)
+            return EXIT_INVALID
+    else:
+        batch.check_config(args.out, batch.batch_config(args.file, args.set, args.plugin, args.max_sim_time))
     todo = [e for e in episodes if e.key not in done]
     if done:
         print(f"resuming: {len(episodes) - len(todo)} of {len(episodes)} episodes already done", file=sys.stderr)
@@ -339,6 +354,26 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError("seeds are >= 0")
+    return value
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value > 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text!r}")
+    return value
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
         width, height = (int(v) for v in text.lower().split("x"))
@@ -366,14 +401,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a scenario")
     p.add_argument("file")
-    p.add_argument("--seed", type=int, default=None, help="override world.seed")
+    p.add_argument("--seed", type=_seed, default=None, help="override world.seed")
     p.add_argument("--gui", action="store_true", help="pybullet GUI (needs a display)")
     p.add_argument("--record", metavar="OUT.mp4", help="write a video of the run")
     p.add_argument("--snapshot", metavar="DIR", help="write PNG frames to DIR")
-    p.add_argument("--fps", type=float, default=15.0, help="frames per sim second for --record/--snapshot")
+    p.add_argument("--fps", type=_positive, default=15.0, help="frames per sim second for --record/--snapshot")
     p.add_argument("--size", type=_size, default=(480, 360), metavar="WxH", help="frame size (default 480x360)")
     p.add_argument("--trace", metavar="OUT.jsonl", help="write the JSON Lines trace")
-    p.add_argument("--max-sim-time", type=float, default=None, help="override world.max_sim_time (s)")
+    p.add_argument("--max-sim-time", type=_positive, default=None, help="override world.max_sim_time (s)")
     p.add_argument("--quiet", action="store_true", help="no status line and no summary")
     p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override a scenario value, e.g. world.options.depth_noise=0.002 (repeatable)")
@@ -392,7 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run on Ray: 'local' starts a local instance, 'auto' joins a running cluster, or an address")
     p.add_argument("--out", required=True, help="batch directory (episodes.jsonl, traces/, summary.json)")
     p.add_argument("--resume", action="store_true", help="skip episodes already in OUT/episodes.jsonl")
-    p.add_argument("--max-sim-time", type=float, default=None, help="override world.max_sim_time (s)")
+    p.add_argument("--max-sim-time", type=_positive, default=None, help="override world.max_sim_time (s)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     plugin_arg(p)
     p.set_defaults(func=cmd_batch)
@@ -437,6 +472,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INVALID
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # e.g. `bt trace t.jsonl | head`
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except OSError as exc:  # a path the user gave cannot be read or written
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"{where}error: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_INVALID
     except Exception as exc:  # noqa: BLE001 - an internal error, reported without a traceback unless --debug
         if args.debug:
             traceback.print_exc()

@@ -144,6 +144,13 @@ class Registry:
         ):
             raise PluginError(f"{source}: {cls!r} is not a PortsMixin + py_trees Behaviour class with declared ports")
         tag = tag_of(cls)
+        from bt.catalog import CONTROL
+
+        if tag in CONTROL:
+            raise PluginError(f"{source}: tag '{tag}' is a built-in control node; give the leaf another TAG")
+        for port in (*cls.INPUT_PORTS, *cls.OUTPUT_PORTS):
+            if port == "name":
+                raise PluginError(f"{source}: leaf '{tag}' declares a port 'name', which tree files use for node names")
         existing = self._leaves.get(tag)
         if existing is not None and existing.cls is not cls:
             raise PluginError(

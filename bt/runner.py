@@ -237,6 +237,7 @@ class Runner:
             self.hub.drain_events()
             for built in self.trees:
                 built.errors.clear()
+                built.started.clear()
         self.tick_count += 1
         if len(self.ended) == len(self.trees):
             pass  # the run ends at this tick's time: nothing is left to simulate
@@ -254,6 +255,7 @@ class Runner:
         changes: dict[str, dict[str, str]] = {}
         feedback: dict[str, str] = {}
         errors: list[dict[str, Any]] = []
+        started: list[str] = []
         for index, built in enumerate(self.trees):
             last = self._last_status[index]
             agent_changes = {}
@@ -273,11 +275,16 @@ class Runner:
             if built.errors:
                 errors.extend(built.errors)
                 built.errors.clear()
+            if built.started:
+                started.extend(built.started)
+                built.started.clear()
         if changes:
             record["agents"] = changes
         events = self.hub.drain_events()
         if events:
             record["barriers"] = events
+        if started:
+            record["started"] = started
         if errors:
             record["errors"] = errors
         if feedback:

@@ -553,8 +553,9 @@ class Loader:
         name = None
         if "name" in attrs:
             name_y = attrs.pop("name")
-            if not isinstance(name_y.value, str) or not name_y.value or "/" in name_y.value:
-                self._err(name_y.loc, "'name' must be a non-empty string without '/'", f"{parent_path}/{tag}")
+            if not isinstance(name_y.value, str) or not name_y.value or "/" in name_y.value or "#" in name_y.value:
+                self._err(name_y.loc, "'name' must be a non-empty string without '/' or '#'",
+                          f"{parent_path}/{tag}")
             else:
                 name = name_y.value
         label = name or tag
@@ -636,6 +637,8 @@ class Loader:
                           path)
         if control.tag == "Sync" and "mode" in spec.params:
             spec.params["mode"] = SyncMode(spec.params["mode"])
+        if control.tag == "Sync" and isinstance(spec.params.get("barrier"), str) and not spec.params["barrier"].strip():
+            self._err(key_locs.get("barrier", loc), "the barrier name is empty", path)
         return spec
 
     def _params(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,

@@ -2,7 +2,7 @@
 
 Line 1 is a header (scenario, seed, world, agents with their node paths, barriers, versions). Then one line
 per BT tick: the tick index, sim time, per agent the nodes whose status changed (``path -> status``),
-barrier events, leaf errors and changed feedback. The last line is a summary: each root's status, the exit
+barrier events, the leaves that started (``initialise``) in the tick, leaf errors and changed feedback. The last line is a summary: each root's status, the exit
 reason, the scene's criteria and success, and wall-clock figures (the only field that differs between two
 runs with the same seed).
 """
@@ -85,17 +85,23 @@ def read_trace(path: str) -> list[dict[str, Any]]:
         TraceFormatError: When a line other than the last is not JSON, or there is no header.
     """
     records: list[dict[str, Any]] = []
-    with open(path, encoding="utf-8") as handle:
-        lines = handle.read().splitlines()
+    try:
+        with open(path, encoding="utf-8") as handle:
+            lines = handle.read().splitlines()
+    except UnicodeDecodeError:
+        raise TraceFormatError(f"{path}: not a text file") from None
     for number, line in enumerate(lines, start=1):
         if not line.strip():
             continue
         try:
-            records.append(json.loads(line))
+            record = json.loads(line)
         except json.JSONDecodeError as exc:
             if number == len(lines):
                 break
             raise TraceFormatError(f"{path}:{number}: not a JSON line: {exc.msg}") from None
+        if not isinstance(record, dict):
+            raise TraceFormatError(f"{path}:{number}: not a trace record (expected a JSON object)")
+        records.append(record)
     if not records or records[0].get("type") != "header":
         raise TraceFormatError(f"{path}:1: not a bt trace (no header line)")
     return records
@@ -123,17 +129,24 @@ def timeline(records: Iterable[dict[str, Any]]) -> dict[str, list[TimelineEvent]
         if record.get("type") != "tick":
             continue
         tick, t = record["tick"], record["t"]
-        for agent, changes in record.get("agents", {}).items():
+        started = record.get("started", [])
+        agents_changes = record.get("agents", {})
+        for agent, changes in agents_changes.items():
             for path, new in changes.items():
                 if kinds.get(agent, {}).get(path) != "leaf":
                     status[path] = new
-                    continue
+        for agent in out:
+            changes = agents_changes.get(agent, {})
+            leaf_paths = [p for p in started if p.split("/")[0] == agent]
+            leaf_paths += [p for p in changes if kinds.get(agent, {}).get(p) == "leaf" and p not in leaf_paths]
+            for path in leaf_paths:
                 old = status.get(path, "INVALID")
-                if new == "RUNNING" and old != "RUNNING":
+                new = changes.get(path, old)
+                if path in started:
                     out[agent].append(TimelineEvent(tick, t, "start", path))
-                elif new in ("SUCCESS", "FAILURE"):
-                    if old != "RUNNING":
-                        out[agent].append(TimelineEvent(tick, t, "start", path))
+                    if new in ("SUCCESS", "FAILURE"):
+                        out[agent].append(TimelineEvent(tick, t, "end", path, new))
+                elif new in ("SUCCESS", "FAILURE") and old != new:
                     out[agent].append(TimelineEvent(tick, t, "end", path, new))
                 elif new == "INVALID" and old == "RUNNING":
                     out[agent].append(TimelineEvent(tick, t, "end", path, "halted"))

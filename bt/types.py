@@ -103,6 +103,8 @@ def convert(value: Any, tp: Any) -> Any:
     if tp is float:
         if isinstance(value, float) and value != value:
             raise ConversionError("expected float, got .nan (not a number)")
+        if isinstance(value, float) and value in (float("inf"), float("-inf")):
+            raise ConversionError(f"expected a finite float, got {value}")
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             return float(value)
         raise ConversionError(f"expected float, got {_describe(value)}")

@@ -158,11 +158,26 @@ class _TooLarge(Exception):
         self.loc = loc
 
 
-def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError], count: list[int]) -> Y:
+_MAX_DEPTH = 200
+
+
+def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError], count: list[int],
+             active: tuple[int, ...] = ()) -> Y:
     loc = _loc(file, node.start_mark)
     count[0] += 1
     if count[0] > MAX_VALUES:
         raise _TooLarge(loc)
+    if id(node) in active:
+        errors.append(SpecError(loc, "this alias refers to a value that contains it (a recursive structure)"))
+        return Y(None, loc)
+    if len(active) > _MAX_DEPTH:
+        errors.append(SpecError(loc, f"values nested deeper than {_MAX_DEPTH} levels"))
+        return Y(None, loc)
+    active = (*active, id(node))
+    if node.tag == "tag:yaml.org,2002:timestamp":
+        errors.append(SpecError(loc, f"'{node.value}' reads as a date, which tree files do not use",
+                                hint="quote it to make it a string"))
+        return Y(None, loc)
     if node.tag not in _SAFE_TAGS:
         errors.append(
             SpecError(
@@ -194,10 +209,10 @@ def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError
                 )
                 continue
             key_locs[key] = key_loc
-            out[key] = _convert(value_node, loader, file, errors, count)
+            out[key] = _convert(value_node, loader, file, errors, count, active)
         return Y(out, loc, key_locs)
     if isinstance(node, yaml.SequenceNode):
-        return Y([_convert(item, loader, file, errors, count) for item in node.value], loc)
+        return Y([_convert(item, loader, file, errors, count, active) for item in node.value], loc)
     try:
         value = loader.construct_object(node)
     except yaml.YAMLError as exc:

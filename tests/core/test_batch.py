@@ -86,3 +86,22 @@ def test_ray_backend_gives_identical_results(tmp_path):
     assert main(["batch", *common, "--workers", "2", "--ray", "local", "--out", on_ray]) == 0
     assert len(_comparable(local)) == 8
     assert _comparable(local) == _comparable(on_ray)
+
+
+def test_resume_refuses_another_configuration(tmp_path, capsys):
+    out = str(tmp_path / "b")
+    assert main(["batch", HANDSHAKE, "--seeds", "0:2", "--out", out, "--quiet"]) == 0
+    code = main(["batch", HANDSHAKE, "--seeds", "0:2", "--out", out, "--resume", "--quiet",
+                 "--set", "world.max_sim_time=0.5"])
+    assert code == 2
+    assert "another configuration" in capsys.readouterr().err
+
+
+def test_a_crashing_episode_is_recorded_and_the_batch_goes_on(tmp_path, monkeypatch):
+    out = str(tmp_path / "b")
+    episodes = batch.plan(HANDSHAKE, range(2), [{}], [], out)
+    broken = batch.Episode(episodes[0].scenario, 7, {}, ("world.tick_hz=0.0",), episodes[0].trace.replace("00000", "7"))
+    rows = batch.execute([broken, episodes[1]], out, workers=1)
+    by_seed = {r["seed"]: r for r in rows}
+    assert by_seed[7]["success"] is False and by_seed[7]["exit_code"] == 2  # invalid, reported as such
+    assert by_seed[1]["success"] is True

@@ -118,3 +118,39 @@ def test_interrupt_flushes_the_trace_and_exits_130_or_143(write, tmp_path, sig, 
     assert summary["type"] == "summary"
     assert summary["exit_reason"] == ("sigint" if sig == signal.SIGINT else "sigterm")
     assert summary["ticks"] > 10
+
+
+def test_input_problems_are_exit_2_without_traceback(write, tmp_path, capsys):
+    none_world = write({"n.yaml": "world: none\nagents: {a: {tree: Succeed}}\n"})
+    assert main(["run", str(none_world), "--record", str(tmp_path / "x.mp4")]) == 2
+    assert "--record needs a physics world" in capsys.readouterr().err
+    assert main(["trace", str(tmp_path)]) == 2  # a directory
+    not_objects = tmp_path / "t.jsonl"
+    not_objects.write_text('{"type": "header"}\n[1, 2]\n{"type": "summary"}\n')
+    assert main(["trace", str(not_objects)]) == 2
+    assert "t.jsonl:2: not a trace record" in capsys.readouterr().err
+    assert main(["run", str(none_world), "--trace", str(tmp_path / "missing" / "t.jsonl")]) == 2
+    err = capsys.readouterr().err
+    assert "No such file or directory" in err and "internal error" not in err
+
+
+def test_a_leaf_returning_a_non_status_fails_with_an_error(write, tmp_path):
+    plugin = write({"weird.py": """
+        from py_trees.ports import BehaviourWithPorts
+
+
+        class ReturnsNone(BehaviourWithPorts, register=False):
+            INPUT_PORTS = {}
+            OUTPUT_PORTS = {}
+
+            def update(self):
+                return None
+
+
+        LEAVES = [ReturnsNone]
+        """})
+    scenario = write({"s.yaml": "world: none\nagents: {a: {tree: ReturnsNone}}\n"})
+    trace = tmp_path / "t.jsonl"
+    assert main(["run", str(scenario), "--plugin", str(plugin), "--trace", str(trace), "--quiet"]) == 1
+    errors = [e for line in trace.read_text().splitlines() for e in json.loads(line).get("errors", [])]
+    assert errors[0]["path"] == "a/ReturnsNone" and "returned None, not a py_trees Status" in errors[0]["error"]
