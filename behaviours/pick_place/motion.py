@@ -381,6 +381,12 @@ class Release(_ArmLeaf, register=False):
         super().initialise()
         self.robot.open_gripper()
         hold_arm(self.robot)
+        if self.status == Status.INVALID and self.phase in ("lift", "settle"):
+            # Resumed after a halt (an evasion): the object is already let go; lift, then settle again.
+            self.phase = "lift"
+            self.target = current_pose(self.robot, self.model)
+            self.target.translation = self.target.translation + np.array([0.0, 0.0, 0.02])
+            return
         self.phase = "open"
         self.since = self.clock.now
 
@@ -407,4 +413,7 @@ class Release(_ArmLeaf, register=False):
                 command_joint_step(self.robot, self.model, q, dq, period)
             return Status.RUNNING
         self.feedback_message = "waiting for the object to settle"
-        return Status.SUCCESS if now - self.since >= self.get_input("settle_s") else Status.RUNNING
+        if now - self.since >= self.get_input("settle_s"):
+            self.phase = "done"
+            return Status.SUCCESS
+        return Status.RUNNING

@@ -84,4 +84,13 @@ trees:
                           - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
                           - Reach: {goal_position: "{release_point}", spheres: "{/shared/spheres}", speed: 0.2}
                     - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", goal_position: "{release_point}"}}}
-              - Release: {lift: 0.10, settle_s: 1.0}
+              - Fallback:
+                  name: guarded_release
+                  memory: false
+                  children:
+                    - Sequence:
+                        memory: false
+                        children:
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Release: {lift: 0.10, settle_s: 1.0}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}"}}}
