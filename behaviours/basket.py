@@ -439,7 +439,16 @@ class Entangle(_TeamLeaf, register=False):
         if segment_weights.shape != (chain.shape[0] - 1,):
             raise ValueError(f"segment_weights needs {chain.shape[0] - 1} values")
         team = {k: dict(v) for k, v in self.get_input("team").items()}
-        for stale in ("plan_chain", "plan_path", "plan_gli", "agreed", "hooked", "hooked_at", "withdrawn"):
+        for stale in (
+            "plan_chain",
+            "plan_path",
+            "plan_gli",
+            "agreed",
+            "hooked",
+            "hooked_at",
+            "withdrawn",
+            "secure_at",
+        ):
             team.get(self.agent_name, {}).pop(stale, None)  # a retry starts afresh
         self._set_output("team_out", team)
         team = self._publish()
@@ -632,8 +641,9 @@ class Entangle(_TeamLeaf, register=False):
 class SecureCheck(_TeamLeaf, register=False):
     """Algorithm 3 on the measured chains of this agent and its partners; SUCCESS only when secure.
 
-    RUNNING while partners' chains are missing or older than ``max_age``, or while not secure; FAILURE
-    after ``timeout`` sim seconds with the last reason.
+    RUNNING while a partner has not hooked yet (Entangle's ``hooked`` flag) or its chain is older than
+    ``max_age`` (unless it passed its own check and holds still), or while not secure; FAILURE after
+    ``timeout`` sim seconds with the last reason.
     """
 
     INPUT_PORTS = {
@@ -658,7 +668,15 @@ class SecureCheck(_TeamLeaf, register=False):
 
     def update(self) -> Status:
         team = self._publish()
-        partners = self._partners(team, self.get_input("max_age"))
+        max_age = self.get_input("max_age")
+        now = float(self.clock.now)
+        # A partner counts once it has hooked, with a fresh chain, or a held one once its own check passed
+        # (it then waits, arm still, at the next barrier and no longer publishes).
+        partners = {
+            name: entry
+            for name, entry in self._partners(team).items()
+            if entry.get("hooked") and (now - float(entry.get("t", -1e9)) <= max_age or "secure_at" in entry)
+        }
         needed = self.get_input("agents") - 1
         if len(partners) >= needed:
             chains = [np.asarray(team[self.agent_name]["chain"], dtype=float)]

@@ -133,12 +133,15 @@ def search_episode(seed: int, eigen: dict) -> dict:
             for agent in AGENTS
         ]
         statuses = _tick(entangles, world, clock, 12.0)
-        good = np.concatenate([leaf.search.result().good_configurations for leaf in entangles])
+        searches = [leaf.search for leaf in entangles if leaf.search is not None]
+        good = np.concatenate(
+            [np.zeros((0, 5)), *[search.result().good_configurations for search in searches]]
+        )
         return {
             "seed": seed,
             "ok": statuses == [Status.SUCCESS, Status.SUCCESS],
-            "seconds": [leaf.search_seconds for leaf in entangles],
-            "nodes": [len(leaf.search.configs) for leaf in entangles],
+            "seconds": [leaf.search_seconds for leaf in entangles if leaf.search is not None],
+            "nodes": [len(search.configs) for search in searches],
             "good": good,
         }
 

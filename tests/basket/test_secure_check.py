@@ -58,6 +58,7 @@ def run_pair(chains: list[np.ndarray], timeout: float = 1.0) -> tuple[list[Statu
     """Tick two SecureCheck leaves like the runner does (an exception is FAILURE); return statuses, a reason."""
     py_trees.blackboard.Blackboard.clear()
     py_trees.blackboard.Blackboard.set("/test/loop", handle_loop())
+    py_trees.blackboard.Blackboard.set("/shared/team", {"a": {"hooked": True}, "b": {"hooked": True}})
     clock = Clock()
     nodes = []
     for agent, chain, base in zip(("a", "b"), chains, ([-0.185, 0, 0], [0.185, 0, np.pi]), strict=True):
