@@ -231,7 +231,8 @@ class Grasp(_ArmLeaf, register=False):
                 orientation_tolerance=1e-2,
                 max_restarts=3,
             )
-            if not above.success:
+            inside = np.all(above.q >= self.model.lower + 0.05) and np.all(above.q <= self.model.upper - 0.05)
+            if not (above.success and inside):
                 continue
             # Rank by score, then by how far the grasp is from the middle of the object (an end grasp lets
             # a long object swing and slip) and how far the arm must turn (both closing directions work).

@@ -41,29 +41,46 @@ def goal_configuration(
     yaw: float,
     q_start: np.ndarray,
     rng: np.random.Generator,
-    attempts: int = 8,
+    attempts: int = 6,
 ) -> np.ndarray | None:
     """A collision-free IK solution (rad) for the hand pointing down at ``position_world`` (m), or None.
 
-    The first attempt starts from ``q_start`` with the base joint turned towards the goal, which keeps
-    the solution in the same elbow-up family as the start; later attempts start from random
-    configurations. Among free solutions the one closest to ``q_start`` wins.
+    The hand may point its fingers at ``yaw`` or ``yaw + pi`` (a parallel gripper is symmetric). Starts:
+    ``q_start`` with the base joint turned towards the goal (same elbow family as the start), then random
+    configurations. Among the free solutions the one closest to ``q_start`` wins, so the carry does not
+    flip the wrist; joint-limit margins of 0.1 rad keep the Reach below it room to move.
     """
-    target = pose_down(position_world, yaw)
     seed = q_start.copy()
     seed[0] = np.clip(np.arctan2(position_world[1], position_world[0]), model.lower[0], model.upper[0])
+    lower, upper = model.lower + 0.1, model.upper - 0.1
     best: np.ndarray | None = None
     for attempt in range(attempts):
-        start = seed if attempt == 0 else model.random_configuration(rng, margin=0.1)
-        result = solve_ik(
-            model, target, start, rng, position_tolerance=1e-3, orientation_tolerance=1e-2, max_restarts=4
-        )
-        if result.success and checker.is_free(result.q):
-            if best is None or np.linalg.norm(result.q - q_start) < np.linalg.norm(best - q_start):
-                best = result.q
-            if attempt == 0:
-                break
+        for turn in (0.0, np.pi):
+            start = seed if attempt == 0 else model.random_configuration(rng, margin=0.1)
+            result = solve_ik(
+                model,
+                pose_down(position_world, yaw + turn),
+                start,
+                rng,
+                position_tolerance=1e-3,
+                orientation_tolerance=1e-2,
+                max_restarts=2,
+            )
+            q = result.q
+            if not (result.success and np.all(q >= lower) and np.all(q <= upper) and checker.is_free(q)):
+                continue
+            if best is None or np.linalg.norm(q - q_start) < np.linalg.norm(best - q_start):
+                best = q
+        if best is not None and attempt >= 1:
+            break
     return best
+
+
+def carried_yaw(model: ArmModel, q: np.ndarray, goal_world: np.ndarray) -> float:
+    """Hand yaw (rad) at the goal that keeps the hand's yaw relative to the arm (the base joint turns it)."""
+    hand = model.transform_ee_to_world(q)[:3, 3]
+    turn = np.arctan2(goal_world[1], goal_world[0]) - np.arctan2(hand[1], hand[0])
+    return end_effector_yaw(model, q) + float(turn)
 
 
 class Plan(BehaviourWithPorts, register=False):
@@ -164,7 +181,7 @@ class Plan(BehaviourWithPorts, register=False):
                 return Status.RUNNING
             checker = static
         q_goal = goal_configuration(
-            self.model, checker, goal, end_effector_yaw(self.model, q_start), q_start, self.rng
+            self.model, checker, goal, carried_yaw(self.model, q_start, goal), q_start, self.rng
         )
         if q_goal is None:
             if waiting:
