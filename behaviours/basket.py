@@ -27,7 +27,7 @@ from skills.topology.hook_search import EigenEntanglement, HookProblem, HookSear
 from skills.topology.loop_geometry import loop_geometry, split_loop_edges
 from skills.topology.loops import extract_loops
 from skills.topology.scoring import EntanglementWeights
-from skills.topology.writhe import clearance
+from skills.topology.writhe import clearance, segment_distances_batch
 
 #: Radius (m) of each segment of a NAO arm chain (torso -> shoulder -> elbow -> wrist -> hand tip) for
 #: clearance checks; the first segment lies inside the torso.
@@ -402,6 +402,12 @@ class Entangle(_TeamLeaf, register=False):
             float, required=False, default_value=0.09, description="clearance to partners' chains (m)"
         ),
         "max_velocity": PortInformation(float, required=False, default_value=1.0, description="rad/s"),
+        "path_margin": PortInformation(
+            float,
+            required=False,
+            default_value=0.065,
+            description="clearance (m) of the path to a secure node from partners' plans (two arm radii)",
+        ),
         "hook_margin": PortInformation(
             float,
             required=False,
@@ -486,6 +492,7 @@ class Entangle(_TeamLeaf, register=False):
             subspace=subspace,
             max_nodes=self.get_input("max_nodes"),
             stop_on_plateau=single,
+            path_check=None if single else self._path_clear_of_partner_plans,
         )
         self.loop = loop
         self.partner_chains = partners
@@ -523,6 +530,12 @@ class Entangle(_TeamLeaf, register=False):
             self.partner_chains = chains
             if self._partner_plans():
                 self.search.check_tree()
+
+    def _path_clear_of_partner_plans(self, sweep: np.ndarray) -> bool:
+        """This arm moves (and later withdraws) while partners hold their plans: keep two arm radii."""
+        plans = self._partner_plans()
+        clearance_needed = self.get_input("path_margin")
+        return all(segment_distances_batch(sweep, plan).min() > clearance_needed for plan in plans.values())
 
     def _secure_with_partners(self, chain: np.ndarray) -> bool:
         plans = self._partner_plans()

@@ -314,6 +314,9 @@ class HookSearch:
         stop_on_plateau: End the search at a plateau (the seed's single-agent exit). With False the
             search goes on after a plateau (``plateaued`` turns True) until ``secure`` holds or the
             budget is spent, so partners can keep trying against each other's plans.
+        path_check: Called with the chains swept along the path to a node that passed ``secure``
+            ((s, m, 3), every ``edge_resolution``); False refuses the node (e.g. its path passes too close
+            to a partner's new chain: edges were checked against the partners known when they grew).
 
     Raises:
         ValueError: Bad arguments, or a start configuration that breaks the clearances or the cap.
@@ -334,6 +337,7 @@ class HookSearch:
         plateau_nodes: int = 150,
         plateau_tolerance: float = 0.01,
         stop_on_plateau: bool = True,
+        path_check: Callable[[NDArray[np.float64]], bool] | None = None,
     ) -> None:
         limits = problem.joint_limits
         dims = limits.shape[0]
@@ -350,6 +354,7 @@ class HookSearch:
         self.max_nodes, self.batch, self.step_length, self.greedy = max_nodes, batch, step, greedy
         self.plateau_nodes, self.plateau_tolerance = plateau_nodes, plateau_tolerance
         self.stop_on_plateau = stop_on_plateau
+        self.path_check = path_check
         self.fk = problem.forward_kinematics
         self.dims = dims
         start_chain = np.asarray(self.fk(q_start), dtype=np.float64)
@@ -424,11 +429,31 @@ class HookSearch:
             (np.abs(_virtual_linking_batch(chains, self.problem.loop)) > 0.5) & np.isfinite(self.scores)
         )
         for node in linked[np.argsort(-np.asarray(self.scores)[linked], kind="stable")]:
-            if self.secure_test(self.chains[int(node)]):
+            if self.secure_test(self.chains[int(node)]) and self._path_ok(int(node)):
                 self.best, self.best_linked, self.found_secure = int(node), True, True
                 self.reason = "secure"
                 break
         return self.found_secure
+
+    def _path_ok(self, node: int) -> bool:
+        if self.path_check is None:
+            return True
+        indices = []
+        current = int(node)
+        while current != -1:
+            indices.append(current)
+            current = self.parents[current]
+        return bool(self.path_check(self.sweep([self.configs[i] for i in reversed(indices)])))
+
+    def sweep(self, path: ArrayLike, resolution: float | None = None) -> NDArray[np.float64]:
+        """(s, m, 3) chains along a joint path, every ``resolution`` rad (default: the edge resolution)."""
+        step = self.problem.edge_resolution if resolution is None else float(resolution)
+        points = np.asarray(path, dtype=np.float64)
+        chains = [self.fk(points[0])]
+        for a, b in zip(points[:-1], points[1:], strict=True):
+            pieces = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
+            chains.extend(self.fk(a + t * (b - a)) for t in np.arange(1, pieces + 1) / pieces)
+        return np.asarray(chains)
 
     def _score(self, chains: NDArray[np.float64]):
         return score_candidates(chains, self.problem.loop, self.problem.partner_chains, self.problem.weights)
@@ -522,7 +547,7 @@ class HookSearch:
         # with the partners ends the search.
         if linked_nodes and self.secure_test is not None:
             for node in sorted(linked_nodes, key=lambda n: -self.scores[n]):
-                if self.secure_test(self.chains[node]):
+                if self.secure_test(self.chains[node]) and self._path_ok(node):
                     self.best, self.best_linked, self.found_secure = node, True, True
                     break
 
