@@ -215,7 +215,7 @@ class Evade(_ArmLeaf, register=False):
         "beta": PortInformation(
             float,
             required=False,
-            default_value=1.0,
+            default_value=0.8,
             description="share of the joint speed spent on the evasion (0-1)",
         ),
     }
