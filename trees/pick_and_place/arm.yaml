@@ -1,7 +1,9 @@
 # The arm's tree. Track runs beside the task for the whole episode and keeps {/shared/spheres} fresh from
 # the cameras. Every motion is guarded: when DangerNear fires, the motion is halted and Evade moves the arm
 # away (avoidance cost first, goal second) until the danger has passed, then the motion resumes. The carry
-# to the tray also plans again after an evasion, from wherever the arm ended up.
+# to the tray also plans again after an evasion, from wherever the arm ended up; it keeps a wider margin
+# (7 cm) because arm and spheres both move fast there. An evasion while reaching into the tray heads for
+# the travel height above it, not for the release point between the tray walls.
 main: pick_and_place
 trees:
   carry_to_tray:
@@ -13,7 +15,7 @@ trees:
             name: guarded_navigate
             memory: false
             children:
-              - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+              - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", margin: 0.07}}}
               - Navigate: {path: "{path}", speed: 1.2}
         - SuccessIsRunning:
             child:
@@ -83,7 +85,7 @@ trees:
                         children:
                           - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
                           - Reach: {goal_position: "{release_point}", spheres: "{/shared/spheres}", speed: 0.2}
-                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", goal_position: "{release_point}"}}}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", goal_position: "{over_tray}"}}}
               - Fallback:
                   name: guarded_release
                   memory: false
