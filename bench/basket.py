@@ -158,6 +158,7 @@ def main() -> int:
     )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--skip-batch", action="store_true", help="only the search comparison")
+    parser.add_argument("--variance", type=float, default=0.8, help="variance the eigen-entanglement keeps")
     args = parser.parse_args()
     print(f"basket carry bench: {args.seeds} seeds; machine load {os.getloadavg()[0]:.1f} (2 cores, shared)")
 
@@ -186,7 +187,7 @@ def main() -> int:
     print("\n2. Entangle search per agent (wall time inside the search; walk skipped)")
     training = [search_episode(1000 + seed, {}) for seed in range(args.train_seeds)]
     good = np.concatenate([t["good"] for t in training if len(t["good"])])
-    basis = eigen_entanglement(good, variance=0.8)
+    basis = eigen_entanglement(good, variance=args.variance)
     print(
         f"eigen-entanglement: {len(good)} good configurations from {args.train_seeds} training seeds, "
         f"{basis.components.shape[0]} of 5 components keep {basis.explained.sum():.0%} of the variance"
