@@ -17,6 +17,7 @@ from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_f
 from behaviours.pick_place.common import SphereEstimates, arm_model, arm_q, pose_down, require_robot
 from skills.control.ik import solve_ik
 from skills.control.model import ArmModel
+from skills.planning.collision import Box
 from skills.planning.rrt import PlanResult, plan_rrt, plan_rrt_connect
 from skills.planning.smoothing import shortcut, smooth_path
 
@@ -94,7 +95,12 @@ class Plan(BehaviourWithPorts, register=False):
         "goal_position": PortInformation(
             list[float], required=True, description="end-effector goal, hand pointing down (m)"
         ),
-        "workcell": PortInformation(dict, required=True, description="static obstacle boxes of the cell"),
+        "workcell": PortInformation(
+            dict,
+            required=False,
+            default_value={},
+            description="static obstacle boxes of the cell; {} asks the world (World.static_boxes) and adds the ground",
+        ),
         "spheres": PortInformation(
             dict, required=False, default_value={}, description="sphere estimates written by Track"
         ),
@@ -137,12 +143,23 @@ class Plan(BehaviourWithPorts, register=False):
         self.started = 0.0
         self.count = 0
         self.last_result: PlanResult | None = None
+        self.world: Any = None
 
     def setup(self, **kwargs: Any) -> None:
         self.robot = require_robot(kwargs, self.name)
         self.model = arm_model(self.robot)
         self.clock = kwargs["clock"]
         self.rng = kwargs["rng"]
+        self.world = kwargs.get("world")
+
+    def _world_boxes(self) -> list[Box]:
+        """The static workcell boxes the world publishes, plus a slab for the ground plane."""
+        if self.world is None or not hasattr(self.world, "static_boxes"):
+            raise RuntimeError(f"{self.name}: no workcell given and the world lists no static boxes")
+        boxes = [
+            Box(b.centre_world, b.half_extents, b.rotation_box_to_world) for b in self.world.static_boxes()
+        ]
+        return [Box(np.array([0.0, 0.0, -0.05]), np.array([2.0, 2.0, 0.05])), *boxes]
 
     def initialise(self) -> None:
         self.started = self.clock.now
@@ -159,7 +176,8 @@ class Plan(BehaviourWithPorts, register=False):
         )
 
     def update(self) -> Status:
-        boxes = boxes_from_workcell(self.get_input("workcell"))
+        workcell = self.get_input("workcell")
+        boxes = boxes_from_workcell(workcell) if workcell else self._world_boxes()
         goal = np.asarray(self.get_input("goal_position"), float)
         if goal.shape != (3,):
             raise ValueError(f"goal_position needs 3 numbers (m), got {goal.tolist()}")

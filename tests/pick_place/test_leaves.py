@@ -203,3 +203,34 @@ def test_checker_sees_the_table_and_the_held_object():
 
     holding = WorkcellChecker(model, boxes_from_workcell(workcell()), held=HeldObject(0.075))
     assert not holding.is_free(above.q)  # a held object 7.5 cm around the hand would touch the table
+
+
+def test_tree_workcell_map_agrees_with_the_world_static_boxes():
+    """The tree's map and World.static_boxes (what Plan uses without a map) describe the same cell."""
+    from bt.sim import World
+
+    world = World(scene="pick_and_place", seed=0)
+    try:
+        published = world.static_boxes()
+    finally:
+        world.close()
+    mapped = boxes_from_workcell(workcell())[1:]  # without the ground slab
+    assert len(published) == len(mapped)
+    for box in mapped:
+        match = min(published, key=lambda b: np.linalg.norm(b.centre_world - box.centre_world))
+        assert np.linalg.norm(match.centre_world - box.centre_world) < 0.01
+        assert np.allclose(np.sort(match.half_extents), np.sort(box.half_extents), atol=0.01)
+
+
+def test_plan_without_a_map_uses_the_world_static_boxes(run_tree):
+    tree = {
+        "Sequence": {
+            "memory": True,
+            "children": [
+                {"Plan": {"goal_position": OVER_TRAY, "holding": False, "path": "{path}"}},
+                {"Navigate": {"path": "{path}", "speed": 1.5}},
+            ],
+        }
+    }
+    result = run_tree(tree, options={"spheres": False}, max_sim_time=10.0)
+    assert result.roots == {"arm": "SUCCESS"}
