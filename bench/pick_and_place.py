@@ -58,6 +58,8 @@ def _count_runs(trace_path: str) -> tuple[int, int]:
     with open(trace_path, encoding="utf-8") as handle:
         for line in handle:
             record = json.loads(line)
+            if record.get("type") != "tick":
+                continue
             for changes in record.get("agents", {}).values():
                 for path, status in changes.items():
                     leaf = path.split("/")[-1].split("#")[0]
