@@ -154,6 +154,7 @@ def run_episode(episode: Episode) -> dict[str, Any]:
         exit_reason=result.exit_reason,
         roots=result.roots,
         criteria=result.criteria,
+        failed_criteria=result.failed_criteria,
         sim_time=result.sim_time,
         ticks=result.ticks,
         wall_time=time.perf_counter() - started,
@@ -200,9 +201,9 @@ def failure_reason(records: list[dict[str, Any]], result: dict[str, Any]) -> str
         stuck = [running[a] for a, s in roots.items() if s == "RUNNING" and a in running]
         where = "/".join(stuck[0].split("/")[1:]) if stuck else "?"
         return f"max_sim_time in {where}"
-    false_criteria = [k for k, v in result.get("criteria", {}).items() if v is False]
-    if false_criteria:
-        return "criteria: " + ", ".join(sorted(false_criteria))
+    failed_criteria = result.get("failed_criteria") or []
+    if failed_criteria:
+        return "criteria: " + ", ".join(sorted(failed_criteria))
     return str(result.get("exit_reason", "unknown"))
 
 

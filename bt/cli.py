@@ -235,7 +235,8 @@ def _summary_table(result: RunResult) -> str:
             shown = f"{value:.4g}" if isinstance(value, float) else str(value)
             lines.append(f"  {key:<{width}}  {shown}")
     if result.success is not None:
-        lines.append(f"success: {result.success}")
+        lines.append(f"success: {result.success}" + (f" (failed: {', '.join(result.failed_criteria)})"
+                                                      if result.failed_criteria else ""))
     return "\n".join(lines)
 
 

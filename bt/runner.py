@@ -42,6 +42,9 @@ class NullWorld:
     def success(self) -> bool | None:
         return None
 
+    def failed_criteria(self) -> list[str]:
+        return []
+
     def capture_frame_if_due(self) -> None:
         """Nothing to record."""
 
@@ -61,6 +64,7 @@ class RunResult:
     wall_time: float
     criteria: dict[str, Any] = field(default_factory=dict)
     success: bool | None = None
+    failed_criteria: list[str] = field(default_factory=list)
     errors: list[dict[str, Any]] = field(default_factory=list)
 
     @property
@@ -334,9 +338,10 @@ class Runner:
             code = EXIT_FAILED
         criteria = dict(self.world.criteria()) if self.world is not None else {}
         success = self.world.success() if self.world is not None else None
+        failed = list(self.world.failed_criteria()) if self.world is not None and success is False else []
         if code == EXIT_OK and success is False:
             code = EXIT_FAILED
-        return RunResult(code, reason, roots, self.tick_count, self.now, wall, criteria, success)
+        return RunResult(code, reason, roots, self.tick_count, self.now, wall, criteria, success, failed)
 
     def _summary(self, result: RunResult) -> dict[str, Any]:
         return {
@@ -348,6 +353,7 @@ class Runner:
             "exit_code": result.exit_code,
             "criteria": result.criteria,
             "success": result.success,
+            "failed_criteria": result.failed_criteria,
             "wall": {"seconds": round(result.wall_time, 3), "realtime_factor": round(result.realtime_factor, 2)},
         }
 

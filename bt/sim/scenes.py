@@ -56,6 +56,10 @@ class Scene:
         """Verdict from the criteria; None when the scene has none."""
         return None
 
+    def failed_criteria(self) -> list[str]:
+        """Names of the criteria that keep :meth:`success` from being true (empty when it is)."""
+        return []
+
     def chase_view(self) -> tuple[np.ndarray, float, float, float]:
         """Recording camera: (look-at point m, distance m, yaw deg, pitch deg)."""
         return np.array([0.0, 0.0, 0.3]), 2.0, 45.0, -30.0
@@ -231,12 +235,19 @@ class BasketCarryScene(Scene):
         }
 
     def success(self) -> bool | None:
-        return bool(
-            self._max_lift >= self.options["lift_threshold"]
-            and self._max_carried >= self.options["carry_threshold"]
-            and not self._dropped
-            and self._robot_contact_steps == 0
-        )
+        return not self.failed_criteria()
+
+    def failed_criteria(self) -> list[str]:
+        failed = []
+        if self._max_lift < self.options["lift_threshold"]:
+            failed.append("basket_max_lift_m")
+        if self._max_carried < self.options["carry_threshold"]:
+            failed.append("basket_carried_m")
+        if self._dropped:
+            failed.append("basket_dropped")
+        if self._robot_contact_steps:
+            failed.append("robot_robot_contact_steps")
+        return failed
 
     def chase_view(self) -> tuple[np.ndarray, float, float, float]:
         target = self._basket_position() + np.array([0.0, 0.0, 0.15])
@@ -440,8 +451,14 @@ class PickAndPlaceScene(Scene):
         }
 
     def success(self) -> bool | None:
+        return not self.failed_criteria()
+
+    def failed_criteria(self) -> list[str]:
         c = self.criteria()
-        return bool(c["banana_in_tray"] and c["banana_resting"] and c["arm_sphere_contact_events"] == 0)
+        failed = [name for name in ("banana_in_tray", "banana_resting") if not c[name]]
+        if c["arm_sphere_contact_events"]:
+            failed.append("arm_sphere_contact_events")
+        return failed
 
     def chase_view(self) -> tuple[np.ndarray, float, float, float]:
         return np.array([0.4, 0.05, 0.25]), 1.7, 50.0, -32.0

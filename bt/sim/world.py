@@ -345,6 +345,10 @@ class World:
         """The scene's verdict, None when the scene has no criteria."""
         return self.scene.success()
 
+    def failed_criteria(self) -> list[str]:
+        """The criteria that keep the scene's verdict from being true."""
+        return self.scene.failed_criteria()
+
     # ---------------------------------------------------------------- recording
     def start_recording(self, path: str, fps: float = 30.0, size: tuple[int, int] = (640, 480)) -> None:
         """Write an mp4 (cv2.VideoWriter) from the scene's chase camera, one frame per 1/fps of sim time."""

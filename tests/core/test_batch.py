@@ -105,3 +105,11 @@ def test_a_crashing_episode_is_recorded_and_the_batch_goes_on(tmp_path, monkeypa
     by_seed = {r["seed"]: r for r in rows}
     assert by_seed[7]["success"] is False and by_seed[7]["exit_code"] == 2  # invalid, reported as such
     assert by_seed[1]["success"] is True
+
+
+def test_failure_reason_names_the_criteria_the_scene_says_failed():
+    header = {"type": "header", "nodes": {"a": [{"path": "a/Succeed", "kind": "leaf"}]}}
+    result = {"roots": {"a": "SUCCESS"}, "exit_reason": "all_roots_ended",
+              "criteria": {"basket_dropped": False, "robot_robot_contact_steps": 3},
+              "failed_criteria": ["robot_robot_contact_steps"]}
+    assert batch.failure_reason([header], result) == "criteria: robot_robot_contact_steps"
