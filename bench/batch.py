@@ -33,7 +33,7 @@ def measure(scenario: str, episodes: int, workers: int, ray: str | None, workdir
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=os.path.join(ROOT, "trees", "examples", "panda_reach.yaml"))
-    parser.add_argument("--episodes", type=int, default=24)
+    parser.add_argument("--episodes", type=int, default=80)
     args = parser.parse_args()
     print(
         f"scenario {os.path.relpath(args.scenario, ROOT)}, {args.episodes} episodes, {os.cpu_count()} cores"
