@@ -48,6 +48,9 @@ class Scene:
     def on_step(self) -> None:
         """Called after every physics step: update criteria from physics (keep it cheap)."""
 
+    def record_estimate(self, name: str, position_world: np.ndarray, sim_time: float) -> None:
+        """A perception estimate of body ``name`` at ``sim_time`` (see ``World.record_estimate``); default: ignored."""
+
     def criteria(self) -> dict[str, float | int | bool | str]:
         """Criteria measured so far (JSON-serialisable)."""
         return {}
@@ -379,6 +382,9 @@ class PickAndPlaceScene(Scene):
         self._in_contact = False
         self._min_distance = float("inf")
         self._banana_dropped_to_floor = False
+        self._estimate_squared_error = 0.0
+        self._estimate_max_error = 0.0
+        self._estimate_count = 0
         for sphere in self.spheres:
             sphere.move_to_time(0.0)
 
@@ -430,6 +436,16 @@ class PickAndPlaceScene(Scene):
                 ):
                     self._min_distance = min(self._min_distance, float(point[8]))
 
+    def record_estimate(self, name: str, position_world: np.ndarray, sim_time: float) -> None:
+        """Score a sphere position estimate against the sphere's path at ``sim_time`` (other bodies: ignored)."""
+        sphere = next((sphere for sphere in self.spheres if sphere.name == name), None)
+        if sphere is None:
+            return
+        error = float(np.linalg.norm(np.asarray(position_world, dtype=float) - sphere.position_at(sim_time)))
+        self._estimate_squared_error += error * error
+        self._estimate_max_error = max(self._estimate_max_error, error)
+        self._estimate_count += 1
+
     def banana_position(self) -> np.ndarray:
         """Ground-truth banana centre of mass (m) (criteria and tests)."""
         return self.world.ground_truth_pose("banana")[0]
@@ -448,6 +464,11 @@ class PickAndPlaceScene(Scene):
             if np.isfinite(self._min_distance)
             else -1.0,
             "spheres_crossing_route": len(getattr(self, "_crossing", [])),
+            "tracking_estimates": self._estimate_count,
+            "tracking_rmse_m": round(float(np.sqrt(self._estimate_squared_error / self._estimate_count)), 5)
+            if self._estimate_count
+            else -1.0,
+            "tracking_max_error_m": round(self._estimate_max_error, 5) if self._estimate_count else -1.0,
         }
 
     def success(self) -> bool | None:

@@ -337,6 +337,21 @@ class World:
             raise ValueError(f"no scene camera {name!r}; cameras: {sorted(self._cameras)}") from None
 
     # ---------------------------------------------------------------- criteria
+    def record_estimate(self, name: str, position_world: np.ndarray | list[float]) -> None:
+        """Report a perception estimate (m, world) of the named body's position at the current sim time.
+
+        The scene compares it with ground truth for its criteria (e.g. ``tracking_rmse_m``); nothing flows
+        back to the caller, so a leaf may report what it perceives without ever seeing the truth.
+
+        Raises:
+            ValueError: An unknown body name or a position that is not 3 finite numbers.
+        """
+        position = np.asarray(position_world, dtype=float)
+        if position.shape != (3,) or not np.all(np.isfinite(position)):
+            raise ValueError(f"an estimate needs 3 finite numbers (m), got {position_world!r}")
+        self.body(name)  # a clear error for an unknown name
+        self.scene.record_estimate(name, position, self.sim_time)
+
     def criteria(self) -> dict:
         """The scene's success criteria measured so far (JSON-serialisable)."""
         return self.scene.criteria()
