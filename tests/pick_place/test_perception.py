@@ -84,7 +84,34 @@ def test_track_keeps_both_spheres_within_a_centimetre_rms(run_tree):
     }
     result = run_tree(tree, seed=1, on_setup=setup, on_tick=record)
     assert result.roots == {"arm": "SUCCESS"}
+    # Track reports every estimate it publishes; the scene scores them (the logged tracking error).
+    assert result.criteria["tracking_estimates"] >= 150
+    assert 0.0 < result.criteria["tracking_rmse_m"] <= 0.01
     for name, values in errors.items():
         assert len(values) >= 75, f"{name} was tracked in only {len(values)} of 80 ticks"
         rmse = float(np.sqrt(np.mean(np.square(values))))
         assert rmse <= 0.01, f"{name}: tracking RMSE {rmse * 1000:.1f} mm"
+
+
+def test_world_scores_reported_estimates_against_the_sphere_paths():
+    world = World(scene="pick_and_place", seed=4, options={"camera_size": [160, 120]})
+    try:
+        world.add_robot("arm", {"model": "panda"})
+        world.ready()
+        assert world.criteria()["tracking_rmse_m"] == -1.0  # nothing reported yet
+        world.step(12)
+        red = next(s for s in world.scene.spheres if s.name == "sphere_red")
+        world.record_estimate("sphere_red", red.position_at(world.sim_time))
+        world.record_estimate("sphere_red", red.position_at(world.sim_time) + [0.0, 0.0, 0.02])
+        criteria = world.criteria()
+        assert criteria["tracking_estimates"] == 2
+        assert criteria["tracking_rmse_m"] == pytest.approx(np.sqrt(0.02**2 / 2), abs=1e-5)
+        assert criteria["tracking_max_error_m"] == pytest.approx(0.02, abs=1e-5)
+        world.record_estimate("banana", [0.5, -0.3, 0.12])  # not a sphere: not scored
+        assert world.criteria()["tracking_estimates"] == 2
+        with pytest.raises(ValueError, match="no body named"):
+            world.record_estimate("sphere_green", [0.0, 0.0, 0.0])
+        with pytest.raises(ValueError, match="3 finite numbers"):
+            world.record_estimate("sphere_red", [0.0, np.nan, 0.0])
+    finally:
+        world.close()
