@@ -80,12 +80,16 @@ def test_bad_override_is_exit_2_before_any_episode(tmp_path, capsys):
 
 def test_ray_backend_gives_identical_results(tmp_path):
     pytest.importorskip("ray", reason="ray is not installed (pip install '.[ray]'): Ray backend not tested")
-    local, on_ray = str(tmp_path / "local"), str(tmp_path / "ray")
-    common = [HANDSHAKE, "--seeds", "0:4", "--grid", "agents.alice.blackboard.prepare_s=1.0,4.0", "--quiet"]
-    assert main(["batch", *common, "--workers", "2", "--out", local]) == 0
-    assert main(["batch", *common, "--workers", "2", "--ray", "local", "--out", on_ray]) == 0
-    assert len(_comparable(local)) == 8
-    assert _comparable(local) == _comparable(on_ray)
+    runs = [
+        ("none", [HANDSHAKE, "--seeds", "0:4", "--grid", "agents.alice.blackboard.prepare_s=1.0,4.0"], 8),
+        ("physics", [PANDA, "--seeds", "0:4"], 4),
+    ]
+    for name, args, expected in runs:
+        local, on_ray = str(tmp_path / f"{name}-local"), str(tmp_path / f"{name}-ray")
+        assert main(["batch", *args, "--quiet", "--workers", "2", "--out", local]) == 0
+        assert main(["batch", *args, "--quiet", "--workers", "2", "--ray", "local", "--out", on_ray]) == 0
+        assert len(_comparable(local)) == expected
+        assert _comparable(local) == _comparable(on_ray)
 
 
 def test_resume_refuses_another_configuration(tmp_path, capsys):
