@@ -33,14 +33,8 @@ class _ClockedDecorator(py_trees.decorators.Decorator):
         return self.clock.now
 
 
-class Timeout(_ClockedDecorator):
-    """Fail the child if it has not finished after ``duration`` sim seconds.
-
-    Args:
-        name: Node name.
-        child: The decorated node.
-        duration: Sim seconds allowed from the child's start.
-    """
+class _TimedDecorator(_ClockedDecorator):
+    """A clocked decorator measuring ``duration`` sim seconds from the child's start."""
 
     def __init__(self, name: str, child: py_trees.behaviour.Behaviour, duration: float) -> None:
         super().__init__(name=name, child=child)
@@ -48,6 +42,21 @@ class Timeout(_ClockedDecorator):
             raise ValueError("duration must be >= 0")
         self.duration = float(duration)
         self.started_at = 0.0
+
+    @property
+    def elapsed(self) -> float:
+        """Sim seconds since the child started."""
+        return self.now - self.started_at
+
+
+class Timeout(_TimedDecorator):
+    """Fail the child if it has not finished after ``duration`` sim seconds.
+
+    Args:
+        name: Node name.
+        child: The decorated node.
+        duration: Sim seconds allowed from the child's start.
+    """
 
     def initialise(self) -> None:
         self.started_at = self.now
@@ -74,7 +83,7 @@ class Timeout(_ClockedDecorator):
         yield from super().tick()
 
 
-class Delay(_ClockedDecorator):
+class Delay(_TimedDecorator):
     """Return RUNNING for ``duration`` sim seconds, then tick the child and pass its status through.
 
     Args:
@@ -82,13 +91,6 @@ class Delay(_ClockedDecorator):
         child: The decorated node.
         duration: Sim seconds to wait before the child starts.
     """
-
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, duration: float) -> None:
-        super().__init__(name=name, child=child)
-        if duration < 0:
-            raise ValueError("duration must be >= 0")
-        self.duration = float(duration)
-        self.started_at = 0.0
 
     def initialise(self) -> None:
         self.started_at = self.now
