@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import abc
 import os
 from typing import TYPE_CHECKING
 
@@ -13,7 +14,7 @@ if TYPE_CHECKING:
     from bt.sim.world import World
 
 
-class _Recorder:
+class _Recorder(abc.ABC):
     """Renders the chase camera whenever a frame is due: frame k is due at sim time k / fps."""
 
     def __init__(self, world: World, fps: float, size: tuple[int, int]) -> None:
@@ -61,10 +62,11 @@ class _Recorder:
                 self.write(image)
                 self.frames_written += 1
 
+    @abc.abstractmethod
     def write(self, image: np.ndarray) -> None:
-        raise NotImplementedError
+        """Store one frame (RGB, uint8)."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook: most recorders have nothing to finish
         """Finish the output."""
 
 

@@ -6,6 +6,7 @@ says otherwise. Leaves use these methods; they never call pybullet.
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -89,7 +90,7 @@ class _BasePathMotion:
         return target, self.elapsed >= self.duration
 
 
-class Robot:
+class Robot(abc.ABC):
     """Base class of robot adapters (one instance per agent).
 
     Subclasses set ``MODEL``, ``OPTIONS``, ``urdf_path()``, ``SKELETON`` and may override
@@ -145,9 +146,9 @@ class Robot:
         self._cameras: dict[str, Camera] = {}
 
     # ---------------------------------------------------------------- loading
+    @abc.abstractmethod
     def urdf_path(self) -> str:
         """Absolute path of the URDF this robot loads (pinocchio reads the same file)."""
-        raise NotImplementedError
 
     def _load(self) -> int:
         position = self._ground + np.array([0.0, 0.0, self._base_height()])
