@@ -46,8 +46,12 @@ class Episode:
         return episode_key(self.params, self.seed)
 
     def assignments(self) -> list[str]:
-        grid = [f"{k}={json.dumps(v)}" for k, v in sorted(self.params.items())]
-        return [*self.fixed, *grid]
+        return override_assignments(self.fixed, self.params)
+
+
+def override_assignments(fixed: Sequence[str], params: dict[str, Any]) -> list[str]:
+    """The ``--set`` assignments of an episode: the fixed ones, then its grid values."""
+    return [*fixed, *(f"{k}={json.dumps(v)}" for k, v in sorted(params.items()))]
 
 
 def episode_key(params: dict[str, Any], seed: int) -> str:
@@ -216,20 +220,22 @@ def batch_config(scenario: str, fixed: Sequence[str], plugins: Sequence[str], ma
             "max_sim_time": max_sim_time}
 
 
-def check_config(out: str, config: dict[str, Any]) -> str | None:
-    """Record the batch's configuration in OUT, or say how it differs from the one recorded there."""
+def config_mismatch(out: str, config: dict[str, Any]) -> str | None:
+    """How ``config`` differs from the one recorded in OUT (None when equal or none is recorded)."""
     path = os.path.join(out, CONFIG_FILE)
-    if os.path.exists(path):
-        with open(path, encoding="utf-8") as handle:
-            recorded = json.load(handle)
-        changed = [k for k in sorted(set(recorded) | set(config)) if recorded.get(k) != config.get(k)]
-        if changed:
-            return ", ".join(f"{k}: {recorded.get(k)!r} then, {config.get(k)!r} now" for k in changed)
+    if not os.path.exists(path):
         return None
+    with open(path, encoding="utf-8") as handle:
+        recorded = json.load(handle)
+    changed = [k for k in sorted(set(recorded) | set(config)) if recorded.get(k) != config.get(k)]
+    return ", ".join(f"{k}: {recorded.get(k)!r} then, {config.get(k)!r} now" for k in changed) or None
+
+
+def record_config(out: str, config: dict[str, Any]) -> None:
+    """Record the configuration the results in OUT are made with."""
     os.makedirs(out, exist_ok=True)
-    with open(path, "w", encoding="utf-8") as handle:
+    with open(os.path.join(out, CONFIG_FILE), "w", encoding="utf-8") as handle:
         json.dump(config, handle, indent=2)
-    return None
 
 
 def read_results(out: str) -> list[dict[str, Any]]:

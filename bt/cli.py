@@ -294,24 +294,21 @@ def cmd_batch(args: argparse.Namespace) -> int:
     grid = batch.parse_grid(args.grid)
     registry = _registry(args)
     for params in grid:  # validate every parameter set before starting any worker
-        assignments = [*args.set, *(f"{k}={json.dumps(v)}" for k, v in sorted(params.items()))]
-        Loader(registry).load_scenario(args.file, overrides=assignments)
+        Loader(registry).load_scenario(args.file, overrides=batch.override_assignments(args.set, params))
     episodes = batch.plan(args.file, seeds, grid, args.set, args.out, args.plugin, args.max_sim_time)
     done = {batch.episode_key(r["params"], r["seed"]) for r in batch.read_results(args.out)}
     if done and not args.resume:
         print(f"{args.out}: error: already holds {len(done)} episode results; use --resume to continue, "
               "or another --out", file=sys.stderr)
         return EXIT_INVALID
-    if done:
-        mismatch = batch.check_config(args.out, batch.batch_config(args.file, args.set, args.plugin,
-                                                                    args.max_sim_time))
-        if mismatch:
-            print(f"{args.out}: error: these results were made with another configuration ({mismatch}); "
-                  "resume with the same scenario, --set, --plugin and --max-sim-time, or use another --out",
-                  file=sys.stderr)
-            return EXIT_INVALID
-    else:
-        batch.check_config(args.out, batch.batch_config(args.file, args.set, args.plugin, args.max_sim_time))
+    config = batch.batch_config(args.file, args.set, args.plugin, args.max_sim_time)
+    mismatch = batch.config_mismatch(args.out, config) if done else None
+    if mismatch:
+        print(f"{args.out}: error: these results were made with another configuration ({mismatch}); "
+              "resume with the same scenario, --set, --plugin and --max-sim-time, or use another --out",
+              file=sys.stderr)
+        return EXIT_INVALID
+    batch.record_config(args.out, config)
     todo = [e for e in episodes if e.key not in done]
     if done:
         print(f"resuming: {len(episodes) - len(todo)} of {len(episodes)} episodes already done", file=sys.stderr)
@@ -333,8 +330,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    rows = [r for r in batch.read_results(args.out)
-            if batch.episode_key(r["params"], r["seed"]) in {e.key for e in episodes}]
+    planned = {e.key for e in episodes}
+    rows = [r for r in batch.read_results(args.out) if batch.episode_key(r["params"], r["seed"]) in planned]
     summaries = batch.summarise(rows)
     with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as handle:
         json.dump(batch.summary_json(summaries), handle, indent=2)
