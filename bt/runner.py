@@ -171,10 +171,9 @@ class Runner:
             self._trace.write(self._header())
 
     def _setup_tree(self, built: BuiltTree) -> None:
-        robot = self.world.robots.get(built.agent) if hasattr(self.world, "robots") else None
         kwargs = {
             "world": self.world,
-            "robot": robot,
+            "robot": self.world.robots.get(built.agent),
             "agent": AgentContext(built.agent, f"/{built.agent}"),
             "clock": self.clock,
             "barriers": self.hub,

@@ -124,17 +124,14 @@ def timeline(records: Iterable[dict[str, Any]]) -> dict[str, list[TimelineEvent]
     header = records[0]
     kinds = {agent: {n["path"]: n["kind"] for n in nodes} for agent, nodes in header.get("nodes", {}).items()}
     out: dict[str, list[TimelineEvent]] = {agent: [] for agent in header.get("agents", [])}
-    status: dict[str, str] = {}
+    status: dict[str, str] = {}  # leaf path -> last status
     for record in records[1:]:
         if record.get("type") != "tick":
             continue
         tick, t = record["tick"], record["t"]
         started = record.get("started", [])
+        started_set = set(started)
         agents_changes = record.get("agents", {})
-        for agent, changes in agents_changes.items():
-            for path, new in changes.items():
-                if kinds.get(agent, {}).get(path) != "leaf":
-                    status[path] = new
         for agent in out:
             changes = agents_changes.get(agent, {})
             leaf_paths = [p for p in started if p.split("/")[0] == agent]
@@ -142,7 +139,7 @@ def timeline(records: Iterable[dict[str, Any]]) -> dict[str, list[TimelineEvent]
             for path in leaf_paths:
                 old = status.get(path, "INVALID")
                 new = changes.get(path, old)
-                if path in started:
+                if path in started_set:
                     out[agent].append(TimelineEvent(tick, t, "start", path))
                     if new in ("SUCCESS", "FAILURE"):
                         out[agent].append(TimelineEvent(tick, t, "end", path, new))
