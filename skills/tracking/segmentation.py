@@ -45,17 +45,32 @@ class Blob:
 
     Attributes:
         mask: uint8 mask of the filled contour (255 inside).
-        area: Contour area (px^2).
+        area: Contour area (px^2); the polygon through the boundary pixels' centres, so a blob of a few
+            pixels has an area near 0 - use ``pixels`` to judge small blobs.
+        pixels: Number of mask pixels in the blob.
         bbox: ``(x, y, w, h)`` bounding box (px).
     """
 
     mask: np.ndarray
     area: float
+    pixels: int
     bbox: tuple[int, int, int, int]
 
 
-def find_blobs(mask: np.ndarray, min_area: float = 20.0) -> list[Blob]:
-    """External contours of ``mask`` with area >= ``min_area`` (px^2), largest first, as filled masks."""
+def find_blobs(mask: np.ndarray, min_area: float = 20.0, min_pixels: int = 1) -> list[Blob]:
+    """External contours of ``mask`` as filled masks, largest (by pixels) first.
+
+    Args:
+        mask: uint8 mask (non-zero inside).
+        min_area: Smallest contour area (px^2) kept.
+        min_pixels: Smallest pixel count kept.
+
+    Raises:
+        ValueError: If ``mask`` is not a 2-D uint8 array.
+    """
+    mask = np.asarray(mask)
+    if mask.ndim != 2 or mask.dtype != np.uint8:
+        raise ValueError(f"mask must be a 2-D uint8 array, got {mask.shape} {mask.dtype}")
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     blobs = []
     for contour in contours:
@@ -64,6 +79,10 @@ def find_blobs(mask: np.ndarray, min_area: float = 20.0) -> list[Blob]:
             continue
         filled = np.zeros_like(mask)
         cv2.drawContours(filled, [contour], -1, 255, thickness=cv2.FILLED)
-        blobs.append(Blob(filled & mask, area, tuple(int(x) for x in cv2.boundingRect(contour))))
-    blobs.sort(key=lambda b: -b.area)
+        filled &= mask
+        pixels = int(np.count_nonzero(filled))
+        if pixels < min_pixels:
+            continue
+        blobs.append(Blob(filled, area, pixels, tuple(int(x) for x in cv2.boundingRect(contour))))
+    blobs.sort(key=lambda b: (-b.pixels, -b.area))
     return blobs

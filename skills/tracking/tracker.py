@@ -1,7 +1,8 @@
 """Sphere detection in RGB-D frames and multi-camera constant-velocity tracking.
 
-Per camera and colour: HSV mask -> contours -> blob mask eroded by a pixel or two (silhouette pixels carry
-mixed depth) -> deprojected points -> sphere fit with covariance. Detections of the same sphere from
+Per camera and colour: HSV mask -> contours -> blob mask eroded by a pixel when enough pixels remain
+(silhouette pixels carry mixed depth) -> deprojected points -> sphere fit with covariance, accepted by the
+precision of the fitted centre rather than by the blob's size. Detections of the same sphere from
 several cameras are fused by their information (inverse covariance): ``R = (sum R_i^-1)^-1``,
 ``z = R sum R_i^-1 z_i`` - each camera is precise across its viewing ray and poor along it, so two views
 at an angle pin the centre down in all directions.
@@ -63,8 +64,10 @@ def detect_spheres(
     camera: PinholeCamera,
     colours: Mapping[str, HsvRange],
     *,
-    min_area: float = 30.0,
+    min_points: int = 10,
+    max_centre_sigma: float = 0.02,
     erode_pixels: int = 1,
+    open_kernel: int = 3,
     radius_range: tuple[float, float] = (0.02, 0.15),
     max_rms: float = 0.005,
     depth_sigma: float = 0.001,
@@ -72,13 +75,23 @@ def detect_spheres(
 ) -> list[SphereDetection]:
     """Spheres of the given colours in one RGB-D frame.
 
+    A blob counts when the sphere fit on its points is precise enough, not when it is large: a far or
+    wall-clipped sphere may cover only a few dozen pixels of a small image and still pin its centre
+    down to a millimetre or two, while a large blob of an unlucky shape may not. So the tests are a
+    minimum number of points (the fit has four unknowns) and the largest standard deviation of the
+    fitted centre (from the fit's covariance). The mask is eroded (silhouette pixels mix foreground and
+    background depth on a real sensor) only when the eroded blob keeps ``min_points`` pixels.
+
     Args:
         rgb: (h, w, 3) uint8 image, RGB order.
         depth: (h, w) metric depth along the optical axis (m); non-finite or <= 0 means no return.
         camera: The camera that took the frame.
         colours: Colour label -> HSV range.
-        min_area: Smallest blob area (px^2).
-        erode_pixels: Erosion of each blob mask (px) before deprojection.
+        min_points: Fewest valid deprojected points a blob needs (>= 4).
+        max_centre_sigma: Largest accepted standard deviation (m) of the fitted centre along its worst
+            direction (the square root of the covariance's largest eigenvalue, before occlusion scaling).
+        erode_pixels: Erosion of each blob mask (px) before deprojection, skipped for small blobs.
+        open_kernel: Morphological opening (px) of the colour mask (``hsv_mask``); 0 or 1 for none.
         radius_range: Accepted fitted radii (m).
         max_rms: Largest accepted fit residual (m).
         depth_sigma: Depth noise (m), floor of the fit's residual deviation.
@@ -88,19 +101,30 @@ def detect_spheres(
 
     Returns:
         Detections; several blobs of one colour give several detections.
+
+    Raises:
+        ValueError: On mismatched image shapes or nonsensical thresholds.
     """
     depth = np.asarray(depth, float)
     if depth.shape != rgb.shape[:2]:
         raise ValueError(f"depth shape {depth.shape} does not match the image {rgb.shape[:2]}")
+    if min_points < 4:
+        raise ValueError(f"min_points must be >= 4 (a sphere fit has four unknowns), got {min_points}")
+    if max_centre_sigma <= 0:
+        raise ValueError(f"max_centre_sigma must be > 0 m, got {max_centre_sigma}")
     detections = []
     kernel = np.ones((2 * erode_pixels + 1, 2 * erode_pixels + 1), np.uint8) if erode_pixels > 0 else None
     for label, colour in colours.items():
-        for blob in find_blobs(hsv_mask(rgb, colour), min_area):
-            mask = cv2.erode(blob.mask, kernel) if kernel is not None else blob.mask
+        for blob in find_blobs(hsv_mask(rgb, colour, open_kernel), min_area=0.0, min_pixels=min_points):
+            mask = blob.mask
+            if kernel is not None:
+                eroded = cv2.erode(mask, kernel)
+                if np.count_nonzero(eroded) >= min_points:
+                    mask = eroded
             v, u = np.nonzero(mask)
             d = depth[v, u]
             valid = np.isfinite(d) & (d > 0)
-            if valid.sum() < 12:
+            if valid.sum() < min_points:
                 continue
             points = camera.deproject(u[valid], v[valid], d[valid])
             try:
@@ -108,6 +132,8 @@ def detect_spheres(
             except ValueError:
                 continue
             if not radius_range[0] <= fit.radius <= radius_range[1] or fit.rms > max_rms:
+                continue
+            if np.sqrt(max(float(np.linalg.eigvalsh(fit.covariance)[-1]), 0.0)) > max_centre_sigma:
                 continue
             ring = (cv2.dilate(blob.mask, np.ones((5, 5), np.uint8)) > 0) & (blob.mask == 0)
             ring_depth = depth[ring]
@@ -292,6 +318,10 @@ class MultiSphereTracker:
         merge_distance: Detections of one label closer than this (m) in different cameras are one sphere
             when no track claims them.
         initial_speed_sigma: Velocity standard deviation (m/s) of a new track.
+        one_track_per_label: Each colour label is one known sphere (as in a scene with one red and one
+            blue ball): a label's detections always go to its track, however far from the prediction
+            (re-acquisition after a turn behind a wall; the manoeuvre rule then re-learns the state),
+            and a label never gets a second track.
     """
 
     def __init__(
@@ -304,6 +334,7 @@ class MultiSphereTracker:
         max_jump: float = 0.08,
         manoeuvre_threshold: float = 25.0,
         manoeuvre_speed_sigma: float = 1.0,
+        one_track_per_label: bool = False,
     ) -> None:
         if acceleration_density <= 0 or gate <= 0 or max_coast_time <= 0:
             raise ValueError("acceleration_density, gate and max_coast_time must be > 0")
@@ -315,6 +346,7 @@ class MultiSphereTracker:
         self.max_jump = max_jump
         self.manoeuvre_threshold = manoeuvre_threshold
         self.manoeuvre_speed_sigma = manoeuvre_speed_sigma
+        self.one_track_per_label = one_track_per_label
         self.manoeuvres = 0
         self.tracks: list[SphereTrack] = []
         self._next_id = 0
@@ -344,7 +376,7 @@ class MultiSphereTracker:
                     if det.label != track.label:
                         continue
                     d2 = track.mahalanobis_sq(det)
-                    if d2 <= self.gate:
+                    if d2 <= self.gate or self.one_track_per_label:
                         cost[i, j] = d2
                     elif np.linalg.norm(det.centre - track.position) <= self.max_jump:
                         cost[i, j] = self.gate + d2  # admissible, but any in-gate pairing wins
@@ -354,7 +386,10 @@ class MultiSphereTracker:
                 if cost[i, j] < 1e9:
                     assigned[self.tracks[i].track_id].append(detections[j])
                     used.add(j)
-            leftovers += [d for j, d in enumerate(detections) if j not in used]
+            tracked_labels = {t.label for t in self.tracks} if self.one_track_per_label else set()
+            leftovers += [
+                d for j, d in enumerate(detections) if j not in used and d.label not in tracked_labels
+            ]
         seen = set()
         for track in self.tracks:
             dets = assigned[track.track_id]
@@ -371,7 +406,11 @@ class MultiSphereTracker:
                 for d in leftovers
                 if d.label == seed.label and np.linalg.norm(d.centre - seed.centre) < self.merge_distance
             ]
-            leftovers = [d for d in leftovers if not any(d is g for g in group)]
+            leftovers = [
+                d
+                for d in leftovers
+                if not any(d is g for g in group) and not (self.one_track_per_label and d.label == seed.label)
+            ]
             track = SphereTrack.start(
                 self._next_id,
                 fuse_detections(group),

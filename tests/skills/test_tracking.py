@@ -13,7 +13,7 @@ import pytest
 from skills.tracking.camera import PinholeCamera, deproject_gl, linearize_gl_depth, look_at
 from skills.tracking.segmentation import HsvRange, find_blobs, hsv_mask
 from skills.tracking.sphere_fit import fit_sphere, fit_sphere_algebraic
-from skills.tracking.tracker import MultiSphereTracker, detect_spheres, fuse_detections
+from skills.tracking.tracker import MultiSphereTracker, SphereDetection, detect_spheres, fuse_detections
 
 COLOURS = {"red": HsvRange(170, 10), "green": HsvRange(50, 70)}
 RGB = {"red": (220, 30, 30), "green": (30, 200, 40)}
@@ -211,3 +211,66 @@ def test_tracks_survive_occlusion_with_centimetre_error(sequence) -> None:
     all_errors = np.concatenate([seen_errors["red"], coast_errors])
     assert np.sqrt(np.mean(all_errors**2)) <= 0.01  # occluded frames included
     assert max(coast_errors) <= 0.02  # constant-velocity prediction while hidden
+
+
+def _render_with_noise(camera: PinholeCamera, spheres, depth_sigma: float, seed: int):
+    rgb, depth = _render(camera, spheres, np.random.default_rng(seed))
+    if depth_sigma > 0.001:  # _render adds 1 mm; add the rest
+        extra = np.random.default_rng(seed + 1).normal(0.0, np.sqrt(depth_sigma**2 - 0.001**2), depth.shape)
+        depth = np.where(depth > 0, depth + extra, 0.0)
+    return rgb, depth
+
+
+def test_small_blobs_count_by_the_precision_of_their_fit() -> None:
+    """A far sphere in a 160x120 view covers a few dozen pixels (contour area below 30 px^2) and still
+    fits to a millimetre; with 2 cm depth noise its covariance grows and the precision rule drops it;
+    a blob below ``min_points`` is never fitted."""
+    camera = PinholeCamera.from_vertical_fov(160, 120, 55.0, look_at([0.0, -2.6, 0.6], [0.0, 0.0, 0.5]))
+    centre = np.array([0.1, 0.3, 0.5])
+    rgb, depth = _render_with_noise(camera, [(centre, 0.05, "red")], 0.001, seed=3)
+    blobs = find_blobs(hsv_mask(rgb, COLOURS["red"], open_kernel=0), min_area=0.0)
+    assert len(blobs) == 1 and blobs[0].area < 30 and 10 <= blobs[0].pixels <= 60
+    (detection,) = detect_spheres(rgb, depth, camera, {"red": COLOURS["red"]}, open_kernel=0)
+    assert np.linalg.norm(detection.centre - centre) < 0.002
+    clean_sigma = float(np.sqrt(np.linalg.eigvalsh(detection.covariance)[-1]))
+    # 2 cm depth noise: the centre is poorly determined, the fit's covariance says so (with a dozen
+    # points and a free radius it understates the error, but by far less than the noise grew), and the
+    # precision rule drops the blob at a threshold that keeps the clean one.
+    rgb, noisy = _render_with_noise(camera, [(centre, 0.05, "red")], 0.02, seed=3)
+    loose = detect_spheres(
+        rgb, noisy, camera, {"red": COLOURS["red"]}, open_kernel=0, max_rms=0.1, max_centre_sigma=1.0
+    )
+    assert loose and np.sqrt(np.linalg.eigvalsh(loose[0].covariance)[-1]) > 3 * clean_sigma
+    strict = {"open_kernel": 0, "max_rms": 0.1, "max_centre_sigma": 0.004}
+    assert detect_spheres(rgb, noisy, camera, {"red": COLOURS["red"]}, **strict) == []
+    assert len(detect_spheres(rgb, depth, camera, {"red": COLOURS["red"]}, **strict)) == 1
+    # Too few points for a fit at all.
+    assert detect_spheres(rgb, depth, camera, {"red": COLOURS["red"]}, open_kernel=0, min_points=200) == []
+    with pytest.raises(ValueError, match="min_points"):
+        detect_spheres(rgb, depth, camera, {"red": COLOURS["red"]}, min_points=3)
+
+
+def _detection(centre, label="red") -> SphereDetection:
+    return SphereDetection(np.asarray(centre, float), 0.06, np.eye(3) * 1e-6, label, 100)
+
+
+def test_one_track_per_label_reacquires_a_sphere_that_turned_out_of_sight() -> None:
+    """A sphere moving at 0.5 m/s along +x turns back while unseen for 0.4 s and reappears 0.3 m from
+    the prediction: far outside the gate and the jump limit. Each label is one sphere, so the same
+    track takes the detection (and re-learns the state); the generic tracker starts a second one."""
+    trackers = {flag: MultiSphereTracker(one_track_per_label=flag) for flag in (False, True)}
+    estimates = {}
+    for flag, tracker in trackers.items():
+        for k in range(10):
+            t = 0.05 * k
+            tracker.update(t, [[_detection([0.5 * t, 0.0, 0.4]), _detection([0.0, 1.0, 0.4], "blue")]])
+        for k in range(10, 18):  # unseen
+            tracker.update(0.05 * k, [[]])
+        # At 0.9 s it is back at x = 0.15 after turning at 0.45 s, the prediction says x = 0.45.
+        estimates[flag] = tracker.update(0.9, [[_detection([0.15, 0.0, 0.4])]])
+    one = [e for e in trackers[True].update(0.95, [[_detection([0.125, 0.0, 0.4])]]) if e.label == "red"]
+    assert len(one) == 1 and one[0].seen
+    assert np.linalg.norm(one[0].position - [0.125, 0.0, 0.4]) < 0.01
+    assert trackers[True].manoeuvres >= 1
+    assert len([e for e in estimates[False] if e.label == "red"]) == 2  # the generic tracker: a new track
+    assert len({t.label for t in trackers[True].tracks}) == len(trackers[True].tracks) == 2
