@@ -8,6 +8,11 @@ Conventions:
       NDC x = 2u/W - 1, y = 1 - 2(v+1)/H; EGL/OpenGL at the pixel centre. Deprojection and intrinsics
       follow the renderer that took the frame.
     * A mounted camera looks along its link's +x axis with +z up (the NAO camera frame convention).
+    * A camera may render a body's collision shapes in place of its visual meshes (``CollisionStandIn``):
+      the tiny renderer's cost is dominated by triangle count, and the Panda's visual meshes (~100k
+      triangles) cost 16 of the 23 ms of a 160x120 frame, its collision meshes (~3.5k) a third of that.
+      The stand-in occludes like the body (the hulls are slightly larger) and its pixels are labelled
+      with the body's id and link indices in the segmentation.
 """
 
 from __future__ import annotations
@@ -138,6 +143,100 @@ def intrinsics_from_projection(projection: np.ndarray, width: int, height: int, 
     return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
 
 
+class CollisionStandIn:
+    """Visual-only copies of a body's collision shapes that cameras render in place of its visual meshes.
+
+    The copies have no collision shape (physics never sees them) and are transparent except during a
+    capture of a camera that uses them: ``show`` poses them at the body's links and hides the body's own
+    visual shapes, ``hide`` undoes both (restoring the colours read in ``show``), so recordings and other
+    cameras still see the body as it is.
+
+    Args:
+        world: The world the body lives in.
+        body_id: The body to stand in for.
+        rgba: Colour of the copies (the default is close to the Panda's white and grey).
+
+    Raises:
+        ValueError: If the body has a collision shape type without a visual equivalent.
+    """
+
+    def __init__(
+        self, world: World, body_id: int, rgba: tuple[float, float, float, float] = (0.85, 0.85, 0.85, 1.0)
+    ) -> None:
+        self.world = world
+        self.body_id = int(body_id)
+        self.rgba = tuple(float(c) for c in rgba)
+        client = world.client
+        self._links = list(range(-1, p.getNumJoints(self.body_id, physicsClientId=client)))
+        #: (link index, stand-in body id) per collision shape.
+        self.copies: list[tuple[int, int]] = []
+        for link in self._links:
+            for shape in p.getCollisionShapeData(self.body_id, link, physicsClientId=client):
+                geometry, dimensions, file_name, local_position, local_orientation = shape[2:7]
+                if geometry == p.GEOM_MESH:
+                    name = file_name.decode() if isinstance(file_name, bytes) else str(file_name)
+                    args = {"fileName": name, "meshScale": list(dimensions)}
+                elif geometry == p.GEOM_SPHERE:
+                    args = {"radius": dimensions[0]}
+                elif geometry == p.GEOM_BOX:
+                    args = {"halfExtents": [0.5 * d for d in dimensions]}
+                elif geometry in (p.GEOM_CAPSULE, p.GEOM_CYLINDER):
+                    args = {"radius": dimensions[1], "length": dimensions[0]}
+                else:
+                    raise ValueError(
+                        f"body {self.body_id} link {link}: collision geometry type {geometry} has no stand-in"
+                    )
+                visual = p.createVisualShape(
+                    geometry,
+                    rgbaColor=[*self.rgba[:3], 0.0],
+                    visualFramePosition=local_position,
+                    visualFrameOrientation=local_orientation,
+                    physicsClientId=client,
+                    **args,
+                )
+                copy = p.createMultiBody(
+                    baseMass=0.0,
+                    baseCollisionShapeIndex=-1,
+                    baseVisualShapeIndex=visual,
+                    physicsClientId=client,
+                )
+                self.copies.append((link, copy))
+        self._saved_colours: list[tuple[int, list[float]]] = []
+
+    def show(self) -> None:
+        """Pose the copies at the body's links (inertial frames, as collision shapes are given) and hide the body."""
+        client = self.world.client
+        joints = [link for link in self._links if link >= 0]
+        states = p.getLinkStates(self.body_id, joints, physicsClientId=client) if joints else []
+        base = p.getBasePositionAndOrientation(self.body_id, physicsClientId=client)
+        for link, copy in self.copies:
+            position, orientation = base if link < 0 else states[link][:2]
+            p.resetBasePositionAndOrientation(copy, position, orientation, physicsClientId=client)
+            p.changeVisualShape(copy, -1, rgbaColor=list(self.rgba), physicsClientId=client)
+        self._saved_colours = [
+            (int(shape[1]), list(shape[7]))
+            for shape in p.getVisualShapeData(self.body_id, physicsClientId=client)
+        ]
+        for link, _ in self._saved_colours:
+            p.changeVisualShape(self.body_id, link, rgbaColor=[1.0, 1.0, 1.0, 0.0], physicsClientId=client)
+
+    def hide(self) -> None:
+        """Make the copies transparent again and give the body back its colours."""
+        client = self.world.client
+        for link, colour in self._saved_colours:
+            p.changeVisualShape(self.body_id, link, rgbaColor=colour, physicsClientId=client)
+        self._saved_colours = []
+        for _, copy in self.copies:
+            p.changeVisualShape(copy, -1, rgbaColor=[*self.rgba[:3], 0.0], physicsClientId=client)
+
+    def relabel(self, body_ids: np.ndarray, link_indices: np.ndarray) -> None:
+        """In place: segmentation pixels of the copies become the body's, with the right link index."""
+        for link, copy in self.copies:
+            mine = body_ids == copy
+            body_ids[mine] = self.body_id
+            link_indices[mine] = link
+
+
 class Camera:
     """A fixed or link-mounted RGB-D camera.
 
@@ -190,18 +289,29 @@ class Camera:
         self._target = None if target is None else np.asarray(target, dtype=float)
         self._up = np.asarray(up, dtype=float)
         self._mount = mount
+        self.stand_ins: list[CollisionStandIn] = []
 
-    @property
-    def projection_matrix(self) -> np.ndarray:
-        """(4, 4) OpenGL projection matrix."""
+    def render_collision_geometry(self, stand_in: CollisionStandIn) -> None:
+        """Render ``stand_in``'s collision shapes in place of its body's visual meshes in this camera."""
+        if stand_in.world is not self.world:
+            raise ValueError("the stand-in belongs to another world")
+        if stand_in not in self.stand_ins:
+            self.stand_ins.append(stand_in)
+
+    def _projection(self, width: int, height: int) -> np.ndarray:
         flat = p.computeProjectionMatrixFOV(
             self.vertical_fov_deg,
-            self.width / self.height,
+            width / height,
             self.near,
             self.far,
             physicsClientId=self.world.client,
         )
         return np.array(flat).reshape(4, 4, order="F")
+
+    @property
+    def projection_matrix(self) -> np.ndarray:
+        """(4, 4) OpenGL projection matrix."""
+        return self._projection(self.width, self.height)
 
     @property
     def view_matrix(self) -> np.ndarray:
@@ -240,27 +350,48 @@ class Camera:
         """4x4 pose of the OpenCV optical frame (x right, y down, z forward) in the world, now."""
         return np.linalg.inv(self.view_matrix) @ _GL_TO_CV
 
-    def capture(self, *, segmentation: bool = True, noise: bool = True) -> Frame:
+    def capture(
+        self, *, segmentation: bool = True, noise: bool = True, size: tuple[int, int] | None = None
+    ) -> Frame:
         """Render RGB, metric depth and segmentation.
 
         Args:
             segmentation: Also return body/link ids per pixel.
             noise: Add the camera's depth noise (if its sigma > 0) from ``world.rng``.
+            size: ``(width, height)`` (px) of this capture, same field of view; None for the camera's own.
+
+        Raises:
+            ValueError: If ``size`` is not two positive integers.
         """
-        view, projection = self.view_matrix, self.projection_matrix
+        if size is None:
+            width, height = self.width, self.height
+        else:
+            values = tuple(size)
+            if len(values) != 2 or not all(
+                isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v > 0 for v in values
+            ):
+                raise ValueError(f"size must be (width, height) in positive integer pixels, got {size!r}")
+            width, height = int(values[0]), int(values[1])
+        view, projection = self.view_matrix, self._projection(width, height)
         renderer = p.ER_TINY_RENDERER if self.world.renderer == "tiny" else p.ER_BULLET_HARDWARE_OPENGL
         flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation else p.ER_NO_SEGMENTATION_MASK
-        _, _, rgba, depth_buffer, seg = p.getCameraImage(
-            self.width,
-            self.height,
-            viewMatrix=view.flatten(order="F").tolist(),
-            projectionMatrix=projection.flatten(order="F").tolist(),
-            renderer=renderer,
-            flags=flags,
-            physicsClientId=self.world.client,
-        )
-        rgba = np.reshape(np.asarray(rgba, dtype=np.uint8), (self.height, self.width, 4))
-        depth_buffer = np.reshape(np.asarray(depth_buffer, dtype=float), (self.height, self.width))
+        for stand_in in self.stand_ins:
+            stand_in.show()
+        try:
+            _, _, rgba, depth_buffer, seg = p.getCameraImage(
+                width,
+                height,
+                viewMatrix=view.flatten(order="F").tolist(),
+                projectionMatrix=projection.flatten(order="F").tolist(),
+                renderer=renderer,
+                flags=flags,
+                physicsClientId=self.world.client,
+            )
+        finally:
+            for stand_in in self.stand_ins:
+                stand_in.hide()
+        rgba = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))
+        depth_buffer = np.reshape(np.asarray(depth_buffer, dtype=float), (height, width))
         z_ndc = 2.0 * depth_buffer - 1.0
         depth = 2.0 * self.far * self.near / (self.far + self.near - z_ndc * (self.far - self.near))
         depth[depth_buffer >= 1.0] = np.inf
@@ -268,12 +399,14 @@ class Camera:
             finite = np.isfinite(depth)
             depth[finite] += self.world.rng.normal(0.0, self.depth_noise_std, int(finite.sum()))
         if segmentation:
-            seg = np.reshape(np.asarray(seg, dtype=np.int64), (self.height, self.width))
+            seg = np.reshape(np.asarray(seg, dtype=np.int64), (height, width))
             background = seg < 0
             body_ids = np.where(background, -1, seg & ((1 << 24) - 1))
             link_indices = np.where(background, -1, (seg >> 24) - 1)
+            for stand_in in self.stand_ins:
+                stand_in.relabel(body_ids, link_indices)
         else:
-            body_ids = np.full((self.height, self.width), -1, dtype=np.int64)
+            body_ids = np.full((height, width), -1, dtype=np.int64)
             link_indices = body_ids.copy()
         return Frame(
             rgb=np.ascontiguousarray(rgba[:, :, :3]),

@@ -147,3 +147,59 @@ def test_robot_and_scene_cameras_see_their_targets():
             frame = world.camera(name).capture()
             assert np.count_nonzero(frame.body_ids == world.body("banana")) > 50, name
             assert np.count_nonzero(frame.body_ids == world.body("tray")) > 500, name
+
+
+def test_capture_at_another_size_keeps_the_view_and_the_exact_deprojection():
+    with World(scene="empty", seed=0) as world:
+        half = np.array([0.10, 0.15, 0.08])
+        centre = np.array([1.0, 0.1, 0.3])
+        box = add_box(world, "box", tuple(centre), tuple(half))
+        camera = Camera(world, width=160, height=120, eye=(0.1, -0.5, 0.9), target=tuple(centre))
+        small = camera.capture()
+        large = camera.capture(size=(320, 240))
+        assert (camera.width, camera.height) == (160, 120)  # the camera itself is unchanged
+        assert large.rgb.shape == (240, 320, 3) and large.depth.shape == (240, 320)
+        np.testing.assert_allclose(large.intrinsics[:2, :2], 2 * small.intrinsics[:2, :2])
+        transform = pose_to_matrix(centre, (0.0, 0.0, 0.0, 1.0))
+        points = large.point_cloud(box)
+        assert len(points) > 3.5 * len(small.point_cloud(box))
+        assert _box_surface_distance(points, transform, half).max() <= 1e-3
+        for bad in [(0, 120), (160,), (160.0, 120), (True, 120)]:
+            with pytest.raises(ValueError, match="size"):
+                camera.capture(size=bad)
+
+
+def test_collision_stand_in_replaces_the_arm_in_its_cameras_only():
+    from bt.sim.camera import CollisionStandIn
+
+    with World(scene="empty", seed=0) as world:
+        arm = world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
+        world.ready()
+        view = {"width": 160, "height": 120, "eye": (1.3, -0.9, 0.9), "target": (0.0, 0.0, 0.45)}
+        plain, standing = Camera(world, **view), Camera(world, **view)
+        stand_in = CollisionStandIn(world, arm.body_id)
+        standing.render_collision_geometry(stand_in)
+        before = plain.capture()
+        replaced = standing.capture()
+        after = plain.capture()
+        # The other camera still renders the real arm, pixel for pixel: colours were restored.
+        np.testing.assert_array_equal(before.rgb, after.rgb)
+        np.testing.assert_array_equal(before.depth, after.depth)
+        copies = {copy for _, copy in stand_in.copies}
+        assert not np.isin(replaced.body_ids, list(copies)).any()  # stand-in pixels carry the arm's id
+        real, hull = before.body_ids == arm.body_id, replaced.body_ids == arm.body_id
+        assert real.sum() > 500
+        assert (real & hull).sum() / (real | hull).sum() > 0.85  # the same silhouette, hulls a bit larger
+        both = real & hull
+        assert np.median(np.abs(before.depth[both] - replaced.depth[both])) < 0.01
+        links = set(np.unique(replaced.link_indices[hull]).tolist())
+        assert {-1, 1, 3, 5} <= links <= set(range(-1, 12))
+        # The copies are invisible outside the stand-in camera's captures and never collide.
+        for _, copy in stand_in.copies:
+            assert p.getVisualShapeData(copy, physicsClientId=world.client)[0][7][3] == 0.0
+            assert p.getCollisionShapeData(copy, -1, physicsClientId=world.client) == ()
+        assert all(
+            shape[7][3] == 1.0 for shape in p.getVisualShapeData(arm.body_id, physicsClientId=world.client)
+        )
+        with pytest.raises(ValueError, match="another world"), World(scene="empty", seed=1) as other:
+            Camera(other, **view).render_collision_geometry(stand_in)
