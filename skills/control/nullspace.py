@@ -114,6 +114,23 @@ def _position_task(
     return J, error
 
 
+def nullspace_projector(jacobian: np.ndarray, relative_tolerance: float = 1e-6) -> np.ndarray:
+    """(n, n) orthogonal projector onto the nullspace of ``jacobian`` (m, n).
+
+    Singular values below ``relative_tolerance`` times the largest count as zero.
+    """
+    jacobian = np.asarray(jacobian, float)
+    n = jacobian.shape[1]
+    if jacobian.size == 0:
+        return np.eye(n)
+    _, singular_values, vt = np.linalg.svd(jacobian)
+    if singular_values[0] <= 0.0:
+        return np.eye(n)
+    rank = int(np.sum(singular_values > relative_tolerance * singular_values[0]))
+    row_space = vt[:rank]
+    return np.eye(n) - row_space.T @ row_space
+
+
 def nullspace_step(
     model: ArmModel,
     q: np.ndarray,
@@ -131,15 +148,80 @@ def nullspace_step(
     The task (any rows: position, pose) is primary; descending the cost happens only in its nullspace.
     The nullspace term is scaled down so that no joint moves more than ``max_nullspace_step`` (rad): a
     barrier gradient spans orders of magnitude and would otherwise need a different ``beta`` per scene.
+
+    The projector is the exact one onto the Jacobian's numerical nullspace (from its SVD), not
+    ``1 - J_damped^+ J``: the damped form leaks ``lambda^2 / (sigma^2 + lambda^2)`` of the gradient into
+    the task directions, and a barrier gradient of 1e6 normalised to ``max_nullspace_step`` turned that
+    leak into a full-speed drift of the hand (a 6-D pose task on 6 free joints has no nullspace at all).
+    Damping is kept for the primary term only.
     """
     del model, q
     J_pinv = damped_pseudoinverse(task_jacobian, damping)
-    projector = np.eye(task_jacobian.shape[1]) - J_pinv @ task_jacobian
+    projector = nullspace_projector(task_jacobian)
     secondary = -beta * projector @ cost_gradient
     peak = float(np.max(np.abs(secondary))) if secondary.size else 0.0
     if peak > max_nullspace_step:
         secondary *= max_nullspace_step / peak
     return alpha * J_pinv @ task_error + secondary
+
+
+def limited_nullspace_step(
+    model: ArmModel,
+    q: np.ndarray,
+    task_jacobian: np.ndarray,
+    task_error: np.ndarray,
+    cost_gradient: np.ndarray,
+    *,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    **step_options: float,
+) -> np.ndarray:
+    """``nullspace_step`` that respects joint limits by locking the joints that would leave them.
+
+    Clipping a step joint by joint afterwards breaks the task: the other joints were solved assuming the
+    clipped one moves, so the hand drifts off (and a pose task can diverge with a joint held at its
+    limit). Instead a joint whose step would cross ``[lower, upper]`` is locked - its Jacobian column
+    and cost-gradient entry are zeroed, so neither the task nor the nullspace term moves it - and the
+    step is solved again with the remaining joints, until no free joint crosses a limit.
+
+    Args:
+        model: The arm (passed on to ``nullspace_step``).
+        q: (n,) joint positions (rad).
+        task_jacobian: (m, n) task Jacobian.
+        task_error: (m,) task error (step to take).
+        cost_gradient: (n,) gradient of the avoidance cost.
+        lower: (n,) lower bounds for ``q + dq`` (rad), e.g. the limits with a margin.
+        upper: (n,) upper bounds (rad).
+        **step_options: ``alpha``, ``beta``, ``max_nullspace_step``, ``damping`` of ``nullspace_step``.
+
+    Returns:
+        (n,) joint step (rad); locked joints do not move.
+
+    Raises:
+        ValueError: If the shapes disagree.
+    """
+    q = np.asarray(q, float)
+    n = q.shape[0]
+    if (
+        task_jacobian.shape[1] != n
+        or cost_gradient.shape != (n,)
+        or np.shape(lower) != (n,)
+        or np.shape(upper) != (n,)
+    ):
+        raise ValueError(
+            f"shapes disagree: q {q.shape}, jacobian {task_jacobian.shape}, gradient {cost_gradient.shape}, "
+            f"bounds {np.shape(lower)} {np.shape(upper)}"
+        )
+    locked = np.zeros(n, bool)
+    while True:
+        jacobian = np.where(locked[None, :], 0.0, task_jacobian)
+        gradient = np.where(locked, 0.0, cost_gradient)
+        dq = nullspace_step(model, q, jacobian, task_error, gradient, **step_options)
+        dq[locked] = 0.0
+        crossing = ~locked & ((q + dq < lower) | (q + dq > upper))
+        if not crossing.any() or locked.sum() + crossing.sum() >= n:
+            return dq
+        locked |= crossing
 
 
 def evasive_step(

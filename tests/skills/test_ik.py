@@ -14,6 +14,8 @@ from skills.control.nullspace import (
     RepulsiveCost,
     SeedDistanceCost,
     evasive_step,
+    limited_nullspace_step,
+    nullspace_projector,
     nullspace_step,
     position_task,
 )
@@ -169,3 +171,63 @@ def test_pose_control_converges_in_position_and_orientation(panda: ArmModel) -> 
         angle = _rotation_angle(reached[:3, :3].T @ target[:3, :3])
         converged += np.linalg.norm(reached[:3, 3] - target[:3, 3]) < 1e-3 and np.degrees(angle) < 1.0
     assert converged >= 9
+
+
+def test_limited_nullspace_step_locks_joints_instead_of_clipping(panda: ArmModel) -> None:
+    """A 6-D pose task (one redundant joint) with an avoidance cost in its nullspace; joint 1 sits at a
+    (tightened) limit that the nullspace motion pushes it into. Clipping the step afterwards turns the
+    nullspace motion into task motion - the hand drifts off the held pose; locking the joint and solving
+    again with the other six keeps the pose."""
+    from scipy.spatial.transform import Rotation
+
+    cost = RepulsiveCost(influence_distance=0.25)
+    q_start = Q_HOME.copy()
+    target = panda.transform_ee_to_world(q_start)
+    elbow = panda.frame_transform_to_world(q_start, "panda_link4")[:3, 3]
+    obstacle, radius = (elbow + np.array([0.0, -0.12, 0.0]))[None, :], 0.05
+    lower, upper = panda.lower.copy(), panda.upper.copy()
+    lower[0], upper[0] = q_start[0] - 0.3, q_start[0] + 0.3
+    _, gradient = cost.value_and_gradient(panda, q_start, obstacle, radius)
+    J = panda.ee_jacobian_world(q_start)
+    free = nullspace_step(panda, q_start, J, np.zeros(6), gradient, beta=1.0, max_nullspace_step=0.015)
+    # Tighten joint 1's limit on the side the nullspace motion wants to go.
+    if free[0] > 0:
+        upper[0] = q_start[0] + 1e-3
+    else:
+        lower[0] = q_start[0] - 1e-3
+    drift = {}
+    for limited in (False, True):
+        q = q_start.copy()
+        for _ in range(100):
+            T = panda.transform_ee_to_world(q)
+            error = np.concatenate(
+                [target[:3, 3] - T[:3, 3], Rotation.from_matrix(target[:3, :3] @ T[:3, :3].T).as_rotvec()]
+            )
+            J = panda.ee_jacobian_world(q)
+            _, gradient = cost.value_and_gradient(panda, q, obstacle, radius)
+            options = {"alpha": 0.1, "beta": 1.0, "max_nullspace_step": 0.015}
+            if limited:
+                dq = limited_nullspace_step(panda, q, J, error, gradient, lower=lower, upper=upper, **options)
+            else:
+                dq = nullspace_step(panda, q, J, error, gradient, **options)
+            q = np.clip(q + dq, lower, upper)
+            drift[limited] = max(drift.get(limited, 0.0), float(np.linalg.norm(T[:3, 3] - target[:3, 3])))
+    assert drift[True] < 2e-3
+    assert drift[False] > 3 * drift[True] and drift[False] > 5e-3
+    with pytest.raises(ValueError, match="shapes disagree"):
+        limited_nullspace_step(
+            panda, q_start, np.zeros((3, 6)), np.zeros(3), np.zeros(7), lower=lower, upper=upper
+        )
+
+
+def test_nullspace_projector_is_exact_where_the_damped_one_leaks(panda: ArmModel) -> None:
+    J = panda.ee_jacobian_world(Q_HOME)
+    projector = nullspace_projector(J)
+    np.testing.assert_allclose(J @ projector, 0.0, atol=1e-12)
+    np.testing.assert_allclose(projector @ projector, projector, atol=1e-12)
+    assert np.isclose(np.trace(projector), 1.0)  # 7 joints, 6-D task: one redundant direction
+    gradient = np.random.default_rng(0).normal(size=7) * 1e6  # a barrier gradient close to contact
+    damped = np.eye(7) - damped_pseudoinverse(J, 1e-3) @ J
+    assert np.linalg.norm(J @ damped @ gradient) > 1.0  # m/step of task motion from a "nullspace" term
+    assert np.linalg.norm(J @ projector @ gradient) < 1e-6
+    np.testing.assert_allclose(nullspace_projector(np.zeros((3, 7))), np.eye(7))
