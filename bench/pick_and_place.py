@@ -5,7 +5,7 @@
    tracking RMSE (the scene's ``tracking_rmse_m`` criterion: camera estimates against ground truth), the
    sim/wall ratio, and from the traces how often Evade ran and how often the tree planned again.
 2. Planning on the scene's own problem (retract pose over the table to the pose over the tray, the
-   workcell map plus a sphere sitting on the straight route, a held-object ball at the hand): our
+   cell's static boxes plus a sphere sitting on the straight route, a held-object ball at the hand): our
    RRT-Connect against OMPL's RRTConnect with the same collision checker and edge resolution, reusing
    ``bench/planning.py``'s runners. OMPL rows are skipped with a message when ``ompl`` is absent.
 
@@ -27,9 +27,10 @@ import numpy as np
 import pybullet_data
 import yaml
 
-from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell
+from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_world
 from behaviours.pick_place.common import pose_down
 from bt import batch
+from bt.sim import World
 from skills.control.ik import solve_ik
 from skills.control.model import ArmModel
 from skills.planning.problems import PlanningProblem
@@ -128,7 +129,11 @@ def scene_planning_problem() -> PlanningProblem:
         scenario = yaml.safe_load(handle)
     blackboard = scenario["agents"]["arm"]["blackboard"]
     model = ArmModel(os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf"))
-    boxes = boxes_from_workcell(scenario["shared"]["workcell"])
+    world = World(scene=scenario["world"]["scene"], seed=0)
+    try:
+        boxes = boxes_from_world(world)  # the cell as the tree's Plan sees it
+    finally:
+        world.close()
     start_position = np.array([0.55, -0.30, 0.30])  # where Retract leaves the hand over the table
     goal_position = np.array(blackboard["over_tray"], float)
     sphere = (start_position + goal_position) / 2.0  # the red sphere right on the straight route

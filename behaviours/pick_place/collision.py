@@ -4,8 +4,9 @@ bt.sim offers contact queries on the live simulation only (checking a configurat
 real arm), so planning checks configurations on the arm's pinocchio skeleton instead
 (``skills.planning.collision.ArmCollisionChecker``). The obstacles are:
 
-* the workcell map: static boxes (table, tray walls and floor, the wall, the ground) given in the tree
-  file under ``/shared/workcell`` -- the known layout of the cell, like a CAD model of a real one;
+* the workcell: static boxes (table, tray walls and floor, the wall) as the world lists them
+  (``World.static_boxes``, plus a slab for the ground) -- the known layout of the cell, like a CAD model
+  of a real one; a tree may give its own map instead (``boxes_from_workcell``);
 * the spheres as the ``Track`` leaf estimated them from the cameras, inflated by a margin;
 * a ball around the grasp frame standing in for the object held in the gripper.
 """
@@ -47,6 +48,22 @@ def boxes_from_workcell(workcell: Any) -> list[Box]:
             raise ValueError(f"{where}: half_extents must be > 0 m, got {half.tolist()}")
         boxes.append(Box(center, half, Rotation.from_euler("xyz", rpy).as_matrix()))
     return boxes
+
+
+#: The ground plane as a slab (m): its top face is z = 0.
+GROUND_SLAB = Box(np.array([0.0, 0.0, -0.05]), np.array([2.0, 2.0, 0.05]))
+
+
+def boxes_from_world(world: Any) -> list[Box]:
+    """The ground slab and the static boxes ``world.static_boxes()`` lists (the cell's known layout).
+
+    Raises:
+        RuntimeError: If ``world`` lists no static boxes (no physics world).
+    """
+    if world is None or not hasattr(world, "static_boxes"):
+        raise RuntimeError("the world lists no static boxes (a physics world is needed)")
+    boxes = [Box(b.centre_world, b.half_extents, b.rotation_box_to_world) for b in world.static_boxes()]
+    return [GROUND_SLAB, *boxes]
 
 
 @dataclass

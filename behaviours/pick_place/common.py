@@ -1,7 +1,7 @@
 """Shared plumbing of the pick-and-place leaves: the arm model per robot, joint I/O, sphere estimates.
 
 Nothing here reads object poses from the simulator: the arm's own joint states (proprioception) come
-from the robot API, obstacles come from the workcell map given in the tree file, spheres from the
+from the robot API, static obstacles from the cell's known layout (``World.static_boxes``), spheres from the
 ``Track`` leaf's camera estimates on the blackboard.
 """
 
@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from skills.control.model import PANDA_ARM_JOINTS, ArmModel
+from skills.tracking.segmentation import HsvRange, find_blobs, hsv_mask
 
 _MODELS: weakref.WeakKeyDictionary[Any, ArmModel] = weakref.WeakKeyDictionary()
 
@@ -73,6 +74,42 @@ def pose_down(position_world: np.ndarray | list[float], yaw: float = 0.0) -> np.
     transform[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ ROTATION_DOWN
     transform[:3, 3] = position
     return transform
+
+
+def parse_colour(name: str, value: Any) -> HsvRange:
+    """A tree file's colour ``[hue_low, hue_high]`` or ``[hue_low, hue_high, sat_min, val_min]`` (OpenCV HSV).
+
+    Hue 0-179 (``hue_low > hue_high`` wraps around red), saturation and value 0-255; without the last two,
+    saturation >= 140 and value >= 60 (saturated colours, not the grey and white of the cell).
+
+    Raises:
+        ValueError: Malformed or out-of-range values.
+    """
+    values = list(value) if isinstance(value, (list, tuple)) else None
+    if (
+        values is None
+        or len(values) not in (2, 4)
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    ):
+        raise ValueError(
+            f"colour {name!r}: give [hue_low, hue_high] or [hue_low, hue_high, sat_min, val_min]"
+        )
+    numbers = [int(v) for v in values]
+    if not (0 <= numbers[0] <= 179 and 0 <= numbers[1] <= 179):
+        raise ValueError(f"colour {name!r}: hues must be in 0..179 (OpenCV), got {numbers[:2]}")
+    saturation_min, value_min = numbers[2:] if len(numbers) == 4 else (140, 60)
+    if not (0 <= saturation_min <= 255 and 0 <= value_min <= 255):
+        raise ValueError(f"colour {name!r}: sat_min and val_min must be in 0..255, got {numbers[2:]}")
+    return HsvRange(numbers[0], numbers[1], s_low=saturation_min, v_low=value_min)
+
+
+def colour_points(frame: Any, colour: HsvRange, min_pixels: int = 10) -> np.ndarray:
+    """(n, 3) world points (m) of the largest blob of ``colour`` in a ``bt.sim`` frame (empty if none).
+
+    No morphological opening: the thin ends of an object are grasp candidates too.
+    """
+    blobs = find_blobs(hsv_mask(frame.rgb, colour, open_kernel=0), min_area=0.0, min_pixels=min_pixels)
+    return frame.deproject(blobs[0].mask > 0) if blobs else np.zeros((0, 3))
 
 
 @dataclass(frozen=True)

@@ -16,32 +16,13 @@ import numpy as np
 from py_trees.common import Status
 from py_trees.ports import PortInformation
 
-from behaviours.pick_place.common import arm_q, hold_arm
+from behaviours.pick_place.common import arm_q, colour_points, hold_arm, parse_colour
 from behaviours.pick_place.control import command_joint_step, servo_step, transform_to_se3
 from behaviours.pick_place.motion import _ArmLeaf
-from behaviours.pick_place.vision import HueRange, colour_points, to_hsv
 from skills.control.ik import solve_ik
 from skills.grasping.antipodal import Grasp as GraspCandidate
 from skills.grasping.antipodal import estimate_normals, sample_antipodal_grasps
 from skills.perception.pointcloud import voxel_downsample
-
-
-def capture_at(camera: Any, size: list[int] | None) -> Any:
-    """A frame of ``camera`` rendered at ``size`` ``[width, height]`` (px), or at its own size when None.
-
-    bt.sim's ``Camera.capture`` has no size argument (yet): the camera's public ``width``/``height`` are
-    set for this one capture and restored. Perception of a static object can afford a larger image than
-    the tracker's every-tick captures.
-    """
-    if not size:
-        return camera.capture(segmentation=False)
-    width, height = (int(v) for v in size)
-    saved = camera.width, camera.height
-    try:
-        camera.width, camera.height = width, height
-        return camera.capture(segmentation=False)
-    finally:
-        camera.width, camera.height = saved
 
 
 def complete_hidden_side(
@@ -157,7 +138,7 @@ class Grasp(_ArmLeaf, register=False):
         if self.status == Status.INVALID and self.phase not in ("perceive", "done"):
             self._resume()
             return
-        self.colour = HueRange.parse("object", self.get_input("colour"))
+        self.colour = parse_colour("object", self.get_input("colour"))
         self.phase, self.since = "perceive", self.clock.now
         self.points, self.viewpoints, self.camera_index, self.grasp = [], [], 0, None
         self.robot.open_gripper()
@@ -176,9 +157,10 @@ class Grasp(_ArmLeaf, register=False):
     def _perceive(self) -> Status:
         cameras = list(self.get_input("cameras"))
         camera = self.world.camera(cameras[self.camera_index % len(cameras)])
-        frame = capture_at(camera, list(self.get_input("image_size")))
+        size = list(self.get_input("image_size"))
+        frame = camera.capture(segmentation=False, size=tuple(size) if size else None)
         self.camera_index += 1
-        points = colour_points(frame, to_hsv(frame.rgb), self.colour)
+        points = colour_points(frame, self.colour)
         if len(points):
             self.points.append(points)
             self.viewpoints.append(frame.transform_camera_to_world[:3, 3])

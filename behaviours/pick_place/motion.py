@@ -21,6 +21,7 @@ from behaviours.pick_place.common import (
     require_robot,
 )
 from behaviours.pick_place.control import (
+    LIMIT_MARGIN,
     TickPeriod,
     command_joint_step,
     current_pose,
@@ -28,8 +29,7 @@ from behaviours.pick_place.control import (
     servo_step,
 )
 from behaviours.pick_place.safety import danger_report, ghost_spheres
-from skills.control.ik import damped_pseudoinverse
-from skills.control.nullspace import RepulsiveCost, evasive_step, nullspace_step, position_task
+from skills.control.nullspace import RepulsiveCost, evasive_step, limited_nullspace_step, position_task
 
 
 def _spheres(leaf: BehaviourWithPorts, now: float) -> SphereEstimates:
@@ -327,21 +327,24 @@ class Reach(_ArmLeaf, register=False):
             1.0, speed / max(float(np.linalg.norm(error[:3])), 1e-12), period / max(angle_error, 1e-12)
         )
         spheres = _spheres(self, now)
+        gradient = np.zeros(len(q))
         if len(spheres):
             centres, radii = ghost_spheres(spheres, 0.3)
             _, gradient = self.cost.value_and_gradient(self.model, q, centres, radii)
-            dq = nullspace_step(
-                self.model,
-                q,
-                jacobian,
-                scale * error,
-                gradient,
-                beta=self.get_input("beta"),
-                max_nullspace_step=0.3 * period,
-                damping=1e-3,
-            )
-        else:
-            dq = damped_pseudoinverse(jacobian, 1e-2) @ (scale * error)
+        # Joints about to cross a limit are locked, not clipped afterwards (clipping made the hand drift
+        # away from the goal with joint 1 held at its limit after an evasion).
+        dq = limited_nullspace_step(
+            self.model,
+            q,
+            jacobian,
+            scale * error,
+            gradient,
+            lower=self.model.lower + LIMIT_MARGIN,
+            upper=self.model.upper - LIMIT_MARGIN,
+            beta=self.get_input("beta"),
+            max_nullspace_step=0.3 * period,
+            damping=1e-3 if len(spheres) else 1e-2,
+        )
         command_joint_step(self.robot, self.model, q, dq, period)
         return Status.RUNNING
 

@@ -1,6 +1,6 @@
 """The Plan leaf: IK for the goal pose, RRT or RRT-Connect in joint space, shortcut + B-spline smoothing.
 
-Obstacles are the workcell map and the spheres where ``Track`` sees them now (inflated by a margin);
+Obstacles are the cell's static boxes (the world's, or a map given in the tree) and the spheres where ``Track`` sees them now (inflated by a margin);
 spheres move, so a path is only good for a while: the tree guards its execution with ``DangerNear``.
 """
 
@@ -13,11 +13,10 @@ import numpy as np
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
 
-from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell
+from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell, boxes_from_world
 from behaviours.pick_place.common import SphereEstimates, arm_model, arm_q, pose_down, require_robot
 from skills.control.ik import solve_ik
 from skills.control.model import ArmModel
-from skills.planning.collision import Box
 from skills.planning.rrt import PlanResult, plan_rrt, plan_rrt_connect
 from skills.planning.smoothing import shortcut, smooth_path
 
@@ -152,15 +151,6 @@ class Plan(BehaviourWithPorts, register=False):
         self.rng = kwargs["rng"]
         self.world = kwargs.get("world")
 
-    def _world_boxes(self) -> list[Box]:
-        """The static workcell boxes the world publishes, plus a slab for the ground plane."""
-        if self.world is None or not hasattr(self.world, "static_boxes"):
-            raise RuntimeError(f"{self.name}: no workcell given and the world lists no static boxes")
-        boxes = [
-            Box(b.centre_world, b.half_extents, b.rotation_box_to_world) for b in self.world.static_boxes()
-        ]
-        return [Box(np.array([0.0, 0.0, -0.05]), np.array([2.0, 2.0, 0.05])), *boxes]
-
     def initialise(self) -> None:
         self.started = self.clock.now
 
@@ -177,7 +167,7 @@ class Plan(BehaviourWithPorts, register=False):
 
     def update(self) -> Status:
         workcell = self.get_input("workcell")
-        boxes = boxes_from_workcell(workcell) if workcell else self._world_boxes()
+        boxes = boxes_from_workcell(workcell) if workcell else boxes_from_world(self.world)
         goal = np.asarray(self.get_input("goal_position"), float)
         if goal.shape != (3,):
             raise ValueError(f"goal_position needs 3 numbers (m), got {goal.tolist()}")

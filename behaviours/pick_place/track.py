@@ -1,119 +1,54 @@
-"""The Track leaf: sphere estimates from the scene cameras, one constant-velocity Kalman filter per sphere.
+"""The Track leaf: sphere estimates from the scene cameras through ``skills.tracking``.
 
-Each tick Track captures `views_per_tick` of its cameras in turn (rendering is the expensive part), fits
-every coloured sphere it sees (``vision.measure_sphere``) and fuses the views as sequential updates of a
-``cv2.KalmanFilter`` (state: position and velocity, world frame). A sphere the wall hides keeps its
-predicted track; its published radius grows with the position uncertainty so the danger check stays
-conservative. Never reads the simulator's object poses.
+Track captures its cameras in turn, one frame every `capture_period` (rendering is the expensive part),
+detects the coloured spheres in each RGB-D frame (``skills.tracking.tracker.detect_spheres``: HSV blobs,
+algebraic sphere fit with covariance, accepted by the precision of the fitted centre, wall-occlusion
+aware) and updates a ``MultiSphereTracker`` (one constant-velocity ``cv2.KalmanFilter`` per sphere,
+manoeuvre resetting; each colour is one known sphere). Views are fused by their information: a view
+precise across its ray corrects the track most across it. Between frames and while the wall hides a
+sphere the track predicts; the published radius grows with the position uncertainty so the danger check
+stays conservative. Never reads the simulator's object poses.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import cv2
 import numpy as np
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, PortInformation
 
-from behaviours.pick_place.vision import HueRange, SphereMeasurement, measure_sphere, to_hsv
+from behaviours.pick_place.common import parse_colour
+from skills.tracking.camera import PinholeCamera
+from skills.tracking.segmentation import HsvRange
+from skills.tracking.tracker import MultiSphereTracker, TrackEstimate, detect_spheres
 
 #: Largest growth (m) of a published radius by the position uncertainty of a track nobody sees.
 MAX_INFLATION = 0.03
 
 
-class SphereTrack:
-    """A constant-velocity ``cv2.KalmanFilter`` of one sphere (state x, y, z, vx, vy, vz in m, m/s).
-
-    Args:
-        measurement: First measurement (initialises the position; velocity 0 with a wide prior).
-        time: Sim time (s) of that measurement.
-        acceleration_std: White-acceleration noise (m/s^2) of the motion model; the spheres turn sharply.
-        measurement_std: Position noise (m) of one view's fit.
-    """
-
-    def __init__(
-        self,
-        measurement: SphereMeasurement,
-        time: float,
-        acceleration_std: float = 6.0,
-        measurement_std: float = 0.003,
-    ) -> None:
-        self.filter = cv2.KalmanFilter(6, 3, 0, cv2.CV_64F)
-        self.filter.measurementMatrix = np.hstack([np.eye(3), np.zeros((3, 3))])
-        self.filter.statePost = np.concatenate([measurement.centre, np.zeros(3)]).reshape(6, 1)
-        self.filter.errorCovPost = np.diag([measurement_std**2] * 3 + [1.0] * 3)
-        self.acceleration_std = acceleration_std
-        self.measurement_std = measurement_std
-        self.time = time
-        self.last_measured = time
-        self.radii = [measurement.radius]
-        self.updates = 1
-
-    def predict(self, time: float) -> None:
-        """Propagate to sim time ``time`` (s)."""
-        dt = time - self.time
-        if dt <= 0:
-            return
-        transition = np.eye(6)
-        transition[:3, 3:] = dt * np.eye(3)
-        self.filter.transitionMatrix = transition
-        # Piecewise-constant white acceleration.
-        q = self.acceleration_std**2
-        block = np.array([[dt**4 / 4, dt**3 / 2], [dt**3 / 2, dt**2]]) * q
-        noise = np.zeros((6, 6))
-        for axis in range(3):
-            noise[np.ix_([axis, axis + 3], [axis, axis + 3])] = block
-        self.filter.processNoiseCov = noise
-        self.filter.predict()
-        # cv2 leaves statePost/errorCovPost at the prior until a correct(): carry the prediction over.
-        self.filter.statePost = self.filter.statePre.copy()
-        self.filter.errorCovPost = self.filter.errorCovPre.copy()
-        self.time = time
-
-    def correct(self, measurement: SphereMeasurement, time: float) -> None:
-        """Fuse one view's measurement taken at sim time ``time`` (s)."""
-        self.predict(time)
-        std = max(self.measurement_std, measurement.residual)
-        self.filter.measurementNoiseCov = np.eye(3) * std**2
-        self.filter.correct(measurement.centre.reshape(3, 1))
-        self.last_measured = time
-        self.radii.append(measurement.radius)
-        if len(self.radii) > 50:
-            self.radii.pop(0)
-        self.updates += 1
-
-    @property
-    def position(self) -> np.ndarray:
-        return self.filter.statePost[:3, 0].copy()
-
-    @property
-    def velocity(self) -> np.ndarray:
-        return self.filter.statePost[3:, 0].copy()
-
-    @property
-    def position_std(self) -> float:
-        """RMS position standard deviation (m) of the current estimate."""
-        return float(np.sqrt(np.trace(self.filter.errorCovPost[:3, :3]) / 3.0))
-
-    @property
-    def radius(self) -> float:
-        """Median fitted radius (m)."""
-        return float(np.median(self.radii))
+def pinhole_of(frame: Any) -> PinholeCamera:
+    """The pinhole model of a ``bt.sim`` frame (its intrinsics follow the renderer's pixel sampling)."""
+    k = frame.intrinsics
+    return PinholeCamera(
+        frame.width, frame.height, k[0, 0], k[1, 1], k[0, 2], k[1, 2], frame.transform_camera_to_world
+    )
 
 
 class Track(BehaviourWithPorts, register=False):
     """Keep sphere estimates from the cameras on the blackboard; RUNNING for ever (put it in a Parallel).
 
-    Writes ``{"names", "positions", "velocities", "radii", "time"}`` to `spheres`; ``radii`` are the fitted
-    radii grown by two position standard deviations (at most ``MAX_INFLATION``).
+    Writes ``{"names", "positions", "velocities", "radii", "time"}`` to `spheres` (names are the colour
+    labels, positions predicted to the current tick); ``radii`` are the fitted radii grown by two position
+    standard deviations (at most ``MAX_INFLATION``). Reports each published position to
+    ``world.record_estimate`` so the scene can log the tracking error (it never feeds anything back).
     """
 
     INPUT_PORTS = {
         "colours": PortInformation(
             dict,
             required=True,
-            description="track name -> [hue_low, hue_high(, sat_min, val_min)] (OpenCV HSV)",
+            description="sphere name -> [hue_low, hue_high(, sat_min, val_min)] (OpenCV HSV); one sphere each",
         ),
         "cameras": PortInformation(
             list[str],
@@ -124,11 +59,29 @@ class Track(BehaviourWithPorts, register=False):
         "capture_period": PortInformation(
             float,
             required=False,
-            default_value=0.1,
+            default_value=0.05,
             description="sim seconds between camera captures, one camera at a time (rendering dominates the cost)",
         ),
         "min_pixels": PortInformation(
-            int, required=False, default_value=12, description="smallest blob (px) that counts as a sighting"
+            int,
+            required=False,
+            default_value=10,
+            description="fewest blob pixels with depth a sighting needs (the fit's precision decides the rest)",
+        ),
+        "max_centre_sigma": PortInformation(
+            float,
+            required=False,
+            default_value=0.02,
+            description="largest standard deviation (m) of a sighting's fitted centre",
+        ),
+        "acceleration_density": PortInformation(
+            float,
+            required=False,
+            default_value=1.0,
+            description="white-noise acceleration density of the tracks (m^2/s^3); the spheres turn sharply",
+        ),
+        "depth_noise": PortInformation(
+            float, required=False, default_value=0.001, description="depth noise sigma of the cameras (m)"
         ),
     }
     OUTPUT_PORTS = {
@@ -139,11 +92,13 @@ class Track(BehaviourWithPorts, register=False):
         super().__init__(name=name, **kwargs)
         self.world: Any = None
         self.clock: Any = None
-        self.tracks: dict[str, SphereTrack] = {}
-        self.colours: dict[str, HueRange] = {}
+        self.tracker = MultiSphereTracker(one_track_per_label=True)
+        self.colours: dict[str, HsvRange] = {}
+        self.estimates: dict[str, TrackEstimate] = {}
+        self.estimate_time = 0.0
         self.next_camera = 0
-        self.measurements = 0
         self.next_capture = 0.0
+        self.detections = 0
 
     def setup(self, **kwargs: Any) -> None:
         self.world = kwargs.get("world")
@@ -152,54 +107,66 @@ class Track(BehaviourWithPorts, register=False):
         self.clock = kwargs["clock"]
 
     def initialise(self) -> None:
-        self.colours = {str(k): HueRange.parse(str(k), v) for k, v in self.get_input("colours").items()}
-        for name in self.get_input("cameras"):
+        colours = self.get_input("colours")
+        if not isinstance(colours, dict) or not colours:
+            raise ValueError(f"{self.name}: colours must map sphere names to HSV ranges, got {colours!r}")
+        self.colours = {str(k): parse_colour(str(k), v) for k, v in colours.items()}
+        cameras = list(self.get_input("cameras"))
+        if not cameras:
+            raise ValueError(f"{self.name}: give at least one camera")
+        for name in cameras:
             self.world.camera(name)  # a clear error for an unknown camera
+        if self.get_input("capture_period") <= 0:
+            raise ValueError(f"{self.name}: capture_period must be > 0 s")
+        self.tracker = MultiSphereTracker(
+            acceleration_density=self.get_input("acceleration_density"), one_track_per_label=True
+        )
+        self.estimates, self.next_camera, self.detections = {}, 0, 0
+        self.next_capture = self.clock.now
+
+    def _capture(self, now: float) -> None:
+        period = self.get_input("capture_period")
+        self.next_capture = self.next_capture + period if self.next_capture + period > now else now + period
+        cameras = list(self.get_input("cameras"))
+        frame = self.world.camera(cameras[self.next_camera % len(cameras)]).capture(segmentation=False)
+        self.next_camera += 1
+        detections = detect_spheres(
+            frame.rgb,
+            frame.depth,
+            pinhole_of(frame),
+            self.colours,
+            min_points=self.get_input("min_pixels"),
+            max_centre_sigma=self.get_input("max_centre_sigma"),
+            depth_sigma=self.get_input("depth_noise"),
+            open_kernel=0,  # rendered colours have no speckle; opening would eat the smallest blobs
+        )
+        self.detections += len(detections)
+        self.estimates = {e.label: e for e in self.tracker.update(frame.sim_time, [detections])}
+        self.estimate_time = frame.sim_time
 
     def update(self) -> Status:
-        cameras = list(self.get_input("cameras"))
         now = self.clock.now
         if now >= self.next_capture - 1e-9:
-            period = self.get_input("capture_period")
-            self.next_capture = (
-                self.next_capture + period if self.next_capture + period > now else now + period
-            )
-            camera = self.world.camera(cameras[self.next_camera % len(cameras)])
-            self.next_camera += 1
-            frame = camera.capture(segmentation=False)
-            hsv = to_hsv(frame.rgb)
-            for name, colour in self.colours.items():
-                measurement = measure_sphere(frame, hsv, colour, min_pixels=self.get_input("min_pixels"))
-                if measurement is None:
-                    continue
-                self.measurements += 1
-                track = self.tracks.get(name)
-                if track is None:
-                    self.tracks[name] = SphereTrack(measurement, frame.sim_time)
-                else:
-                    track.correct(measurement, frame.sim_time)
-        # The world scores what the tree will use (scene criteria); it never feeds anything back.
+            self._capture(now)
+        names = sorted(self.estimates)
+        positions, velocities, radii = [], [], []
         recorder = getattr(self.world, "record_estimate", None)
-        for name, track in self.tracks.items():
-            track.predict(now)
+        lag = max(0.0, now - self.estimate_time)
+        for name in names:
+            estimate = self.estimates[name]
+            position = estimate.position + lag * estimate.velocity
+            sigma = float(np.sqrt(np.trace(estimate.position_covariance) / 3.0))
+            positions.append(position.tolist())
+            velocities.append(estimate.velocity.tolist())
+            radii.append(float(estimate.radius) + min(2.0 * sigma, MAX_INFLATION))
             if recorder is not None:
-                recorder(name, track.position)
-        names = sorted(self.tracks)
+                recorder(name, position)
         self._set_output(
             "spheres",
-            {
-                "names": names,
-                "positions": [self.tracks[n].position.tolist() for n in names],
-                "velocities": [self.tracks[n].velocity.tolist() for n in names],
-                "radii": [
-                    self.tracks[n].radius + min(2.0 * self.tracks[n].position_std, MAX_INFLATION)
-                    for n in names
-                ],
-                "time": now,
-            },
+            {"names": names, "positions": positions, "velocities": velocities, "radii": radii, "time": now},
         )
         self.feedback_message = ", ".join(
-            f"{n} {np.round(self.tracks[n].position, 3).tolist()} seen {now - self.tracks[n].last_measured:.1f} s ago"
-            for n in names
+            f"{n} {np.round(p, 3).tolist()} unseen {self.estimates[n].time_unseen + lag:.2f} s"
+            for n, p in zip(names, positions, strict=True)
         )
         return Status.RUNNING

@@ -10,18 +10,25 @@ from typing import Any
 import pytest
 import yaml
 
+from behaviours.pick_place.collision import boxes_from_world
 from bt.registry import default_registry
 from bt.runner import Runner, RunResult
 from bt.spec import Loader
+from skills.planning.collision import Box
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "trees" / "pick_and_place.yaml"
 
 
-def workcell() -> dict[str, Any]:
-    """The workcell map of the shipped scenario."""
-    with open(SCENARIO, encoding="utf-8") as handle:
-        return yaml.safe_load(handle)["shared"]["workcell"]
+def cell_boxes() -> list[Box]:
+    """The cell's static boxes as Plan sees them (``World.static_boxes`` plus the ground slab)."""
+    from bt.sim import World
+
+    world = World(scene="pick_and_place", seed=0)
+    try:
+        return boxes_from_world(world)
+    finally:
+        world.close()
 
 
 @pytest.fixture
@@ -52,7 +59,6 @@ def run_tree(tmp_path: Path) -> Callable[..., RunResult]:
                 "max_sim_time": max_sim_time,
                 "options": {"camera_size": [160, 120], **(options or {})},
             },
-            "shared": {"workcell": workcell()},
             "agents": {
                 "arm": {
                     "robot": {"model": "panda", "base": [0.0, 0.0, 0.0, 0.0]},

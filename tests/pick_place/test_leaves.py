@@ -7,12 +7,12 @@ import py_trees
 import pybullet as p
 import pytest
 
-from behaviours.pick_place.collision import WorkcellChecker, boxes_from_workcell
+from behaviours.pick_place.collision import GROUND_SLAB, WorkcellChecker, boxes_from_workcell
 from behaviours.pick_place.common import arm_model
 from skills.control.model import PANDA_ARM_JOINTS, ArmModel
 from skills.planning.smoothing import path_is_free
 
-from .conftest import workcell
+from .conftest import cell_boxes
 
 HOME = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 OVER_TRAY = [0.45, 0.40, 0.30]
@@ -109,7 +109,6 @@ def test_plan_and_navigate_reach_the_tray_pose_without_touching_the_cell(run_tre
                 {
                     "Plan": {
                         "goal_position": OVER_TRAY,
-                        "workcell": "{/shared/workcell}",
                         "planner": planner,
                         "holding": False,
                         "path": "{path}",
@@ -124,7 +123,7 @@ def test_plan_and_navigate_reach_the_tray_pose_without_touching_the_cell(run_tre
     assert contacts == []
     path = py_trees.blackboard.Blackboard.storage["/arm/path"]
     model = _model()
-    checker = WorkcellChecker(model, boxes_from_workcell(workcell()))
+    checker = WorkcellChecker(model, cell_boxes())
     assert path_is_free(path, checker.is_free, resolution=0.005, is_free_batch=checker.is_free_batch)
     hand = model.transform_ee_to_world(path[-1])
     assert np.linalg.norm(hand[:3, 3] - OVER_TRAY) < 0.005
@@ -155,26 +154,44 @@ def test_grasp_lifts_the_banana_and_retract_carries_it_up(run_tree):
     assert 0.02 < widths[-1] < 0.05  # the fingers rest on the banana (3.6 cm thick)
 
 
-def test_workcell_map_matches_the_scene_bodies():
-    """The tree file's static map is the scene's layout: the table and the wall boxes agree with pybullet."""
+def test_world_boxes_are_the_scene_bodies():
+    """What Plan takes for the cell (World.static_boxes plus the ground) matches pybullet's own AABBs."""
     from bt.sim import World
 
-    boxes = {b["name"]: b for b in workcell()["boxes"]}
+    boxes = cell_boxes()
+    assert boxes[0] is GROUND_SLAB
     world = World(scene="pick_and_place", seed=0)
     try:
         for name in ("table", "wall"):
             low, high = (np.array(v) for v in p.getAABB(world.body(name), physicsClientId=world.client))
-            box = boxes_from_workcell({"boxes": [boxes[name]]})[0]
+            centre = (low + high) / 2.0
+            box = min(boxes, key=lambda b: np.linalg.norm(b.centre_world - centre))
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
             points = box.centre_world + (corners * box.half_extents) @ box.rotation_box_to_world.T
             assert np.allclose(points.min(axis=0), low, atol=0.01), name
             assert np.allclose(points.max(axis=0), high, atol=0.01), name
         tray_low, tray_high = p.getAABB(world.body("tray"), physicsClientId=world.client)
-        tray = boxes_from_workcell({"boxes": [b for n, b in boxes.items() if n.startswith("tray")]})
-        assert all(np.all(b.centre_world[:2] > np.array(tray_low[:2])) for b in tray)
-        assert all(np.all(b.centre_world[:2] < np.array(tray_high[:2])) for b in tray)
+        inside_tray = [
+            b
+            for b in boxes
+            if np.all(b.centre_world[:2] > np.array(tray_low[:2]))
+            and np.all(b.centre_world[:2] < np.array(tray_high[:2]))
+        ]
+        assert len(inside_tray) == 5  # the tray's floor and four walls
     finally:
         world.close()
+
+
+def test_a_tree_map_gives_its_boxes():
+    (box,) = boxes_from_workcell(
+        {
+            "boxes": [
+                {"name": "t", "center": [0.5, 0, 0.1], "half_extents": [0.1, 0.2, 0.05], "rpy": [0, 0, 0.5]}
+            ]
+        }
+    )
+    assert np.allclose(box.centre_world, [0.5, 0, 0.1]) and np.allclose(box.half_extents, [0.1, 0.2, 0.05])
+    assert np.isclose(box.rotation_box_to_world[0, 0], np.cos(0.5))
 
 
 def test_bad_workcell_maps_are_refused_with_the_reason():
@@ -188,7 +205,7 @@ def test_bad_workcell_maps_are_refused_with_the_reason():
 
 def test_checker_sees_the_table_and_the_held_object():
     model = _model()
-    checker = WorkcellChecker(model, boxes_from_workcell(workcell()))
+    checker = WorkcellChecker(model, cell_boxes())
     assert checker.is_free(HOME)
     assert arm_model is not None
     # Straight down to the table top: the hand sinks into the table box.
@@ -201,36 +218,5 @@ def test_checker_sees_the_table_and_the_held_object():
     assert above.success and checker.is_free(above.q)
     from behaviours.pick_place.collision import HeldObject
 
-    holding = WorkcellChecker(model, boxes_from_workcell(workcell()), held=HeldObject(0.075))
+    holding = WorkcellChecker(model, cell_boxes(), held=HeldObject(0.075))
     assert not holding.is_free(above.q)  # a held object 7.5 cm around the hand would touch the table
-
-
-def test_tree_workcell_map_agrees_with_the_world_static_boxes():
-    """The tree's map and World.static_boxes (what Plan uses without a map) describe the same cell."""
-    from bt.sim import World
-
-    world = World(scene="pick_and_place", seed=0)
-    try:
-        published = world.static_boxes()
-    finally:
-        world.close()
-    mapped = boxes_from_workcell(workcell())[1:]  # without the ground slab
-    assert len(published) == len(mapped)
-    for box in mapped:
-        match = min(published, key=lambda b: np.linalg.norm(b.centre_world - box.centre_world))
-        assert np.linalg.norm(match.centre_world - box.centre_world) < 0.01
-        assert np.allclose(np.sort(match.half_extents), np.sort(box.half_extents), atol=0.01)
-
-
-def test_plan_without_a_map_uses_the_world_static_boxes(run_tree):
-    tree = {
-        "Sequence": {
-            "memory": True,
-            "children": [
-                {"Plan": {"goal_position": OVER_TRAY, "holding": False, "path": "{path}"}},
-                {"Navigate": {"path": "{path}", "speed": 1.5}},
-            ],
-        }
-    }
-    result = run_tree(tree, options={"spheres": False}, max_sim_time=10.0)
-    assert result.roots == {"arm": "SUCCESS"}

@@ -1,4 +1,4 @@
-"""Track and the vision helpers: sphere estimates from the simulated cameras against ground truth."""
+"""Track on the skill's perception: sphere estimates from the simulated cameras against ground truth."""
 
 from __future__ import annotations
 
@@ -6,52 +6,77 @@ import numpy as np
 import py_trees
 import pytest
 
-from behaviours.pick_place.vision import HueRange, fit_sphere, measure_sphere, to_hsv
+from behaviours.pick_place.common import colour_points, parse_colour
+from behaviours.pick_place.track import pinhole_of
 from bt.sim import World
+from skills.tracking.segmentation import find_blobs, hsv_mask
+from skills.tracking.tracker import detect_spheres
 
 COLOURS = {"sphere_red": [170, 8], "sphere_blue": [105, 125]}
 
 
-def test_fit_sphere_recovers_centre_and_radius_from_a_cap():
-    rng = np.random.default_rng(3)
-    directions = rng.normal(size=(300, 3))
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    cap = directions[directions[:, 0] > 0.3]  # the part a camera on +x sees
-    centre, radius, residual = fit_sphere(np.array([0.4, -0.2, 0.3]) + 0.07 * cap)
-    assert np.linalg.norm(centre - [0.4, -0.2, 0.3]) < 1e-9
-    assert radius == pytest.approx(0.07, abs=1e-9)
-    assert residual < 1e-9
-
-
-def test_fit_sphere_refuses_too_few_or_coplanar_points():
-    with pytest.raises(ValueError, match="n >= 4"):
-        fit_sphere(np.zeros((3, 3)))
-    with pytest.raises(ValueError):
-        fit_sphere(np.column_stack([np.arange(10.0), np.arange(10.0) ** 2, np.zeros(10)]))
-
-
-def test_hue_range_wraps_around_red_and_rejects_bad_input():
-    hsv = np.array([[[175, 200, 200], [3, 200, 200], [90, 200, 200], [3, 50, 200]]], dtype=np.uint8)
-    assert HueRange.parse("red", [170, 8]).mask(hsv).tolist() == [[True, True, False, False]]
+def test_parse_colour_wraps_around_red_and_rejects_bad_input():
+    rgb = np.array([[[230, 20, 40], [230, 40, 20], [40, 200, 60], [200, 170, 170]]], dtype=np.uint8)
+    red = parse_colour("red", [170, 8])
+    assert (red.s_low, red.v_low) == (140, 60)
+    assert (hsv_mask(rgb, red, open_kernel=0)[0] > 0).tolist() == [True, True, False, False]
+    assert parse_colour("banana", [20, 35, 120, 80]).s_low == 120
     with pytest.raises(ValueError, match="0..179"):
-        HueRange.parse("bad", [170, 200])
+        parse_colour("bad", [170, 200])
     with pytest.raises(ValueError, match="hue_low, hue_high"):
-        HueRange.parse("bad", [1, 2, 3])
+        parse_colour("bad", [1, 2, 3])
+    with pytest.raises(ValueError, match="0..255"):
+        parse_colour("bad", [1, 2, 300, 0])
 
 
-def test_one_frame_fit_is_within_a_few_millimetres_of_the_truth():
-    world = World(scene="pick_and_place", seed=2, options={"camera_size": [160, 120]})
+def test_small_and_wall_clipped_blobs_give_millimetre_fits_at_160x120():
+    """Seed 1 at 160x120: the far blue sphere covers a few dozen pixels of the side view (fewer than the
+    contour-area rule the skill used to apply would keep) and is cut by the wall in the scene view."""
+    world = World(scene="pick_and_place", seed=1, options={"camera_size": [160, 120]})
     try:
         world.add_robot("arm", {"model": "panda"})
         world.ready()
-        world.step(24)
-        truth = {s.name: s.position_at(world.sim_time) for s in world.scene.spheres}
-        frame = world.camera("side").capture(segmentation=False)
-        hsv = to_hsv(frame.rgb)
-        for name, hues in COLOURS.items():
-            measurement = measure_sphere(frame, hsv, HueRange.parse(name, hues))
-            assert measurement is not None, f"{name} not found in the side view"
-            assert np.linalg.norm(measurement.centre - truth[name]) < 0.008
+        spheres = {s.name: s for s in world.scene.spheres}
+        colours = {name: parse_colour(name, hues) for name, hues in COLOURS.items()}
+        errors: dict[str, list[float]] = {name: [] for name in COLOURS}
+        small_blue_frames = 0
+        for k in range(40):
+            world.step(12)
+            frame = world.camera(["scene", "side"][k % 2]).capture(segmentation=False)
+            blue_blobs = find_blobs(hsv_mask(frame.rgb, colours["sphere_blue"]), min_area=0.0)
+            detections = detect_spheres(frame.rgb, frame.depth, pinhole_of(frame), colours)
+            for detection in detections:
+                truth = spheres[detection.label].position_at(frame.sim_time)
+                error = float(np.linalg.norm(detection.centre - truth))
+                errors[detection.label].append(error)
+                # The fit's covariance covers its error: a clipped cap is uncertain and says so.
+                sigma_max = float(np.sqrt(np.linalg.eigvalsh(detection.covariance)[-1]))
+                assert error <= 3.0 * sigma_max + 0.001, (k, detection.label, error, sigma_max)
+                if detection.label == "sphere_blue" and blue_blobs and blue_blobs[0].area < 30:
+                    small_blue_frames += 1
+        assert small_blue_frames >= 5  # blobs the old contour-area rule (>= 30 px^2) dropped
+        assert len(errors["sphere_red"]) == 40
+        assert len(errors["sphere_blue"]) >= 30  # the wall hides it from the scene camera part of the time
+        assert max(errors["sphere_red"]) < 0.003
+        assert np.median(errors["sphere_blue"]) < 0.0015
+    finally:
+        world.close()
+
+
+def test_colour_points_are_the_banana_surface():
+    world = World(scene="pick_and_place", seed=0, options={"camera_size": [160, 120]})
+    try:
+        world.add_robot("arm", {"model": "panda"})
+        world.ready()
+        frame = world.camera("scene").capture(segmentation=True, size=(320, 240))
+        points = colour_points(frame, parse_colour("banana", [20, 35, 120, 80]))
+        banana = world.body("banana")
+        truth = frame.point_cloud(banana)
+        assert len(points) > 100
+        # The colour blob is the banana's pixels (segmentation is the ground truth), deprojected alike.
+        assert 0.8 * len(truth) <= len(points) <= 1.02 * len(truth)
+        assert np.ptp(points[:, 2]) < 0.05  # nothing of the table or the floor
+        assert np.linalg.norm(points.mean(axis=0) - truth.mean(axis=0)) < 0.005
     finally:
         world.close()
 

@@ -27,7 +27,6 @@ trees:
                   - Plan:
                       name: replan
                       goal_position: "{over_tray}"
-                      workcell: "{/shared/workcell}"
                       spheres: "{/shared/spheres}"
                       planner: rrt_connect
                       path: "{path}"
@@ -69,7 +68,6 @@ trees:
               - Plan:
                   name: plan
                   goal_position: "{over_tray}"
-                  workcell: "{/shared/workcell}"
                   spheres: "{/shared/spheres}"
                   planner: rrt_connect
                   path: "{path}"
