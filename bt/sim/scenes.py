@@ -278,6 +278,12 @@ class PickAndPlaceScene(Scene):
         ),
         "speed_range": OptionSpec(list, [0.3, 0.8], "sphere speed range [min, max] (m/s)"),
         "camera_size": OptionSpec(list, [320, 240], "scene camera image size [width, height] (px)"),
+        "camera_stand_in": OptionSpec(
+            bool,
+            True,
+            "scene cameras render the arm's collision meshes (~3.5k triangles) instead of its visual meshes "
+            "(~100k): a 160x120 frame costs about 10 instead of 23 ms; recordings still show the real arm",
+        ),
     }
     TABLE_XY: ClassVar[tuple[float, float]] = (0.55, -0.30)
     TABLE_HEIGHT: ClassVar[float] = 0.10
@@ -408,8 +414,16 @@ class PickAndPlaceScene(Scene):
         arms = self.robots_of_model("panda")
         self._arm = arms[0] if arms else None
         if self._arm is not None:  # the arm sees through the scene's cameras (with the scene's noise)
+            from bt.sim.camera import CollisionStandIn
+
+            stand_in = (
+                CollisionStandIn(self.world, self._arm.body_id) if self.options["camera_stand_in"] else None
+            )
             for name in ("scene", "side"):
-                self._arm.add_camera(name, self.world.camera(name))
+                camera = self.world.camera(name)
+                if stand_in is not None:
+                    camera.render_collision_geometry(stand_in)
+                self._arm.add_camera(name, camera)
         self._crossing = self.route_crossings()
 
     def pre_step(self) -> None:
