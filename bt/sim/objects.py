@@ -314,13 +314,16 @@ class Basket:
     body_id: int
     geometry: BasketGeometry = field(default_factory=BasketGeometry)
 
+    def __post_init__(self) -> None:
+        dynamics = p.getDynamicsInfo(self.body_id, -1, physicsClientId=self.world.client)
+        self._transform_basket_to_com = np.linalg.inv(pose_to_matrix(dynamics[3], dynamics[4]))
+
     def transform_basket_to_world(self) -> np.ndarray:
         """4x4 pose of the basket frame (floor centre) in the world (ground truth: tests and criteria)."""
         position, orientation = p.getBasePositionAndOrientation(
             self.body_id, physicsClientId=self.world.client
         )
-        dynamics = p.getDynamicsInfo(self.body_id, -1, physicsClientId=self.world.client)
-        return pose_to_matrix(position, orientation) @ np.linalg.inv(pose_to_matrix(dynamics[3], dynamics[4]))
+        return pose_to_matrix(position, orientation) @ self._transform_basket_to_com
 
     def _to_world(self, points: np.ndarray) -> np.ndarray:
         transform = self.transform_basket_to_world()

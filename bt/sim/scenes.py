@@ -123,6 +123,14 @@ class BasketCarryScene(Scene):
         "solver_iterations": OptionSpec(int, 100, "pybullet solver iterations (the carry needs ~100)"),
         "lift_threshold": OptionSpec(float, 0.05, "lift that counts as lifted (m)"),
         "carry_threshold": OptionSpec(float, 1.0, "horizontal distance that counts as carried (m)"),
+        "max_tilt_deg": OptionSpec(
+            float, 180.0, "largest tilt of the lifted basket that counts as carried (deg)"
+        ),
+        "min_robot_arm_share": OptionSpec(
+            float,
+            0.0,
+            "smallest share of the lifted basket's support each robot's arms must give (0: unchecked)",
+        ),
     }
     SIDEWAYS_OFFSET: ClassVar[float] = 0.064
     GRASP_DISTANCE: ClassVar[float] = 0.185
@@ -147,6 +155,9 @@ class BasketCarryScene(Scene):
         self._dropped = False
         self._airborne_steps = 0
         self._robot_contact_steps = 0
+        self._support_by_arms: list[float] = []
+        self._support_total = 0.0
+        self._leg_contact_steps = 0
         self._start: np.ndarray | None = None
 
     def _basket_frame_pose(self, x: float, y: float, yaw_offset: float, *, nominal: bool) -> list[float]:
@@ -191,6 +202,13 @@ class BasketCarryScene(Scene):
         for robot in self._robots:
             for camera in robot.cameras.values():
                 camera.depth_noise_std = self.options["depth_noise_std"]
+        self._robot_pairs = [
+            (first.body_id, second.body_id)
+            for i, first in enumerate(self._robots)
+            for second in self._robots[i + 1 :]
+        ]
+        self._limbs = [robot.limb_links() for robot in self._robots]
+        self._support_by_arms = [0.0] * len(self._robots)
         self._start = self._basket_position()
         self._rest_height = float(self._start[2])
 
@@ -202,31 +220,64 @@ class BasketCarryScene(Scene):
             return
         client, basket = self.world.client, self.basket.body_id
         transform = self.basket.transform_basket_to_world()
-        position = transform[:3, 3]
-        lift = float(position[2] - self._rest_height)
-        self._max_lift = max(self._max_lift, lift)
-        if lift >= self.options["lift_threshold"]:
+        lift = float(transform[2, 3]) - self._rest_height
+        if lift > self._max_lift:
+            self._max_lift = lift
+        lifted = lift >= self.options["lift_threshold"]
+        if lifted:
             self._lifted = True
-            self._max_tilt = max(
-                self._max_tilt, float(np.degrees(np.arccos(np.clip(transform[2, 2], -1, 1))))
-            )
-            self._max_carried = max(self._max_carried, float(np.hypot(*(position[:2] - self._start[:2]))))
-        touched = any(p.getContactPoints(basket, r.body_id, physicsClientId=client) for r in self._robots)
+            tilt = float(np.degrees(np.arccos(min(1.0, max(-1.0, float(transform[2, 2]))))))
+            self._max_tilt = max(self._max_tilt, tilt)
+            carried = float(np.hypot(transform[0, 3] - self._start[0], transform[1, 3] - self._start[1]))
+            self._max_carried = max(self._max_carried, carried)
+        # Contacts with the basket matter only off the ground: for the drop test (> 2 cm up) and, while
+        # lifted, for who holds it (upward support impulse per robot part).
+        if lift > 0.02:
+            touched = False
+            leg_contact = False
+            for index, robot in enumerate(self._robots):
+                points = p.getContactPoints(robot.body_id, basket, physicsClientId=client)
+                if not points:
+                    continue
+                touched = True
+                if not lifted:
+                    continue
+                arms, legs = self._limbs[index].get("arms", ()), self._limbs[index].get("legs", ())
+                for point in points:
+                    # normal_on_b points from the basket (B) to the robot (A): the push on the basket is -n f.
+                    upward = -point[7][2] * point[9] * self.world.dt
+                    if upward > 0.0:
+                        self._support_total += upward
+                        if point[3] in arms:
+                            self._support_by_arms[index] += upward
+                    if point[3] in legs and point[8] <= 0.0:
+                        leg_contact = True
+            self._leg_contact_steps += leg_contact
+        else:
+            touched = True  # on (or near) the ground: not a drop
         # A drop: the basket in the air (> 2 cm up) touched by no robot for 0.1 s.
-        if lift > 0.02 and not touched:
+        if not touched:
             self._airborne_steps += 1
             if self._airborne_steps >= 0.1 * self.world.physics_hz:
                 self._dropped = True
         else:
             self._airborne_steps = 0
-        for i, first in enumerate(self._robots):
-            for second in self._robots[i + 1 :]:
-                if p.getContactPoints(first.body_id, second.body_id, physicsClientId=client):
-                    self._robot_contact_steps += 1
+        for first, second in self._robot_pairs:
+            if p.getContactPoints(first, second, physicsClientId=client):
+                self._robot_contact_steps += 1
 
     def criteria(self) -> dict[str, float | int | bool | str]:
+        """Criteria measured from physics.
+
+        ``basket_max_tilt_deg`` is the largest angle of the basket's up axis from vertical while lifted.
+        ``basket_arm_support_share`` is the share of the upward contact impulse on the lifted basket that
+        came from the robots' arms (the rest from torsos, legs, heads), ``basket_min_robot_arm_share`` the
+        smallest share one robot's arms gave (0 when a single robot's arms carried it alone), and
+        ``basket_leg_contact_steps`` counts lifted steps with a leg touching the basket.
+        """
         position = self._basket_position() if self._start is not None else np.zeros(3)
         start = self._start if self._start is not None else position
+        total, arms = self._support_total, self._support_by_arms
         return {
             "basket_max_lift_m": round(self._max_lift, 4),
             "basket_carried_m": round(self._max_carried, 4),
@@ -235,6 +286,9 @@ class BasketCarryScene(Scene):
             "basket_lifted": self._lifted,
             "basket_dropped": self._dropped,
             "robot_robot_contact_steps": self._robot_contact_steps,
+            "basket_arm_support_share": round(sum(arms) / total, 3) if total > 0 else 0.0,
+            "basket_min_robot_arm_share": round(min(arms) / total, 3) if total > 0 and arms else 0.0,
+            "basket_leg_contact_steps": self._leg_contact_steps,
         }
 
     def success(self) -> bool | None:
@@ -250,6 +304,10 @@ class BasketCarryScene(Scene):
             failed.append("basket_dropped")
         if self._robot_contact_steps:
             failed.append("robot_robot_contact_steps")
+        if self._max_tilt > self.options["max_tilt_deg"]:
+            failed.append("basket_max_tilt_deg")
+        if self.criteria()["basket_min_robot_arm_share"] < self.options["min_robot_arm_share"]:
+            failed.append("basket_min_robot_arm_share")
         return failed
 
     def chase_view(self) -> tuple[np.ndarray, float, float, float]:

@@ -167,3 +167,19 @@ def test_shipped_nao_urdf_matches_its_generator_and_numbers():
             np.array([[-0.3142, 1.3265], [0.0349, 1.5446]])
         )
         assert "CameraTop" in nao.link_names and set(nao.cameras) == {"top", "bottom"}
+
+
+def test_nao_limb_links_split_arms_from_legs():
+    with World(scene="empty", seed=0) as world:
+        robot = world.add_robot("nao", {"model": "nao", "base": [0.0, 0.0, 0.0, 0.0]})
+        limbs = robot.limb_links()
+        names = {group: {robot.link_names[i + 1] for i in links} for group, links in limbs.items()}
+        assert {"LForeArm", "LHand", "LHandTip", "RForeArm", "RHand", "RHandTip"} <= names["arms"]
+        assert {"LThigh", "LTibia", "LSole", "RThigh", "RTibia", "RSole"} <= names["legs"]
+        assert not names["arms"] & names["legs"]
+        assert robot.base_link not in names["arms"] | names["legs"]
+        assert not {"Head", "Neck", "CameraTop"} & (names["arms"] | names["legs"])
+        arm_links = robot.links_moved_by(["LElbowRoll"])
+        assert {robot.link_names[i + 1] for i in arm_links} == {"LForeArm", "LHand", "LHandTip"}
+        with pytest.raises(ValueError, match="no movable joint"):
+            robot.links_moved_by(["LElbowRol"])

@@ -152,34 +152,61 @@ def test_wall_hides_the_blue_sphere_from_the_scene_camera_at_its_hide_point():
         assert hidden == 0 and seen_from_side > 30
 
 
-def test_reference_carry_meets_the_scene_criteria():
-    """The prototype's carry (design §7) on our robots and basket: hook crouched, stand, walk 1.1 m, set down."""
-    with World(scene="basket_carry", seed=3) as world:
-        robots = [world.add_robot("left", {"model": "nao"}), world.add_robot("right", {"model": "nao"})]
-        world.ready()
-        hook = list(REFERENCE_HOOK_LEFT_ARM.values())
-        for robot, pose in zip(robots, world.scene.reference_grasp_poses(), strict=True):
-            robot.set_posture("crouch", 0.0)
-            robot.reset_base_pose(*pose)
+def _reference_carry(world: World, hooking: tuple[bool, bool] = (True, True)) -> None:
+    """The prototype's carry (design §7): hook crouched, stand, walk 1.15 m, set down; times in sim seconds."""
+    robots = [world.add_robot("left", {"model": "nao"}), world.add_robot("right", {"model": "nao"})]
+    world.ready()
+    hook = list(REFERENCE_HOOK_LEFT_ARM.values())
+    for robot, pose, hooks in zip(robots, world.scene.reference_grasp_poses(), hooking, strict=True):
+        robot.set_posture("crouch", 0.0)
+        robot.reset_base_pose(*pose)
+        if hooks:
             robot.reset_joint_positions(dict(zip(robot.arm_joints("left"), hook, strict=True)))
-        world.step(120)
-        assert not world.criteria()["basket_lifted"]
-        for robot in robots:
-            robot.set_posture("stand", 1.5)
-        world.step(480)
-        assert world.criteria()["basket_max_lift_m"] >= 0.10
-        heading = world.scene.reference_grasp_poses()[0][2]
-        for robot in robots:
-            robot.set_base_velocity(0.25 * np.cos(heading), 0.25 * np.sin(heading), 0.0)
-        world.step(int(4.6 * 240))
-        for robot in robots:
-            robot.stop_base()
-            robot.set_posture("crouch", 1.5)
-        world.step(480)
+
+    def run(seconds: float) -> None:
+        world.step(int(round(seconds * world.physics_hz)))
+
+    run(0.5)
+    assert not world.criteria()["basket_lifted"]
+    for robot in robots:
+        robot.set_posture("stand", 1.5)
+    run(2.0)
+    assert world.criteria()["basket_max_lift_m"] >= 0.10
+    heading = world.scene.reference_grasp_poses()[0][2]
+    for robot in robots:
+        robot.set_base_velocity(0.25 * np.cos(heading), 0.25 * np.sin(heading), 0.0)
+    run(4.6)
+    for robot in robots:
+        robot.stop_base()
+        robot.set_posture("crouch", 1.5)
+    run(2.0)
+
+
+@pytest.mark.parametrize(("physics_hz", "solver_iterations"), [(240.0, 100), (120.0, 100)])
+def test_reference_carry_meets_the_scene_criteria(physics_hz, solver_iterations):
+    """Both forearms carry the basket (each robot's arms give a good share of the support), level and held."""
+    options = {"solver_iterations": solver_iterations, "max_tilt_deg": 5.0, "min_robot_arm_share": 0.35}
+    with World(scene="basket_carry", seed=3, physics_hz=physics_hz, options=options) as world:
+        _reference_carry(world)
         criteria = world.criteria()
         assert criteria["basket_carried_m"] >= 1.0 and not criteria["basket_dropped"]
         assert criteria["robot_robot_contact_steps"] == 0 and criteria["basket_max_tilt_deg"] < 5.0
+        assert criteria["basket_arm_support_share"] > 0.95
+        assert criteria["basket_min_robot_arm_share"] > 0.35
         assert world.success() is True
+
+
+def test_basket_criteria_tell_a_one_robot_carry_and_bound_the_tilt():
+    """Only the left robot hooks: it lifts and carries the basket alone, which the arm shares reveal."""
+    options = {"max_tilt_deg": 0.5, "min_robot_arm_share": 0.2}
+    with World(scene="basket_carry", seed=3, options=options) as world:
+        _reference_carry(world, hooking=(True, False))
+        criteria = world.criteria()
+        assert criteria["basket_lifted"] and criteria["basket_carried_m"] >= 1.0
+        assert criteria["basket_arm_support_share"] > 0.95
+        assert criteria["basket_min_robot_arm_share"] < 0.02
+        assert criteria["basket_max_tilt_deg"] > 0.5
+        assert world.failed_criteria() == ["basket_max_tilt_deg", "basket_min_robot_arm_share"]
 
 
 def test_basket_criteria_detect_a_drop():

@@ -7,6 +7,8 @@ says otherwise. Leaves use these methods; they never call pybullet.
 from __future__ import annotations
 
 import abc
+import bisect
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -14,7 +16,7 @@ import numpy as np
 import pybullet as p
 
 from bt.sim.options import OptionSpec, resolve_options
-from bt.sim.transforms import matrix_to_pose, pose_to_matrix, quaternion_yaw, wrap_angle, yaw_quaternion
+from bt.sim.transforms import matrix_to_pose, pose_to_matrix, rotation_yaw, wrap_angle, yaw_quaternion
 
 if TYPE_CHECKING:
     from bt.sim.camera import Camera
@@ -62,31 +64,39 @@ class JointStates:
 
 
 class _BasePathMotion:
-    """Moves a base target along a polyline of (x, y, yaw) at a given speed over sim time."""
+    """Moves a base target along a polyline of (x, y, yaw) at a given speed over sim time.
+
+    ``advance`` runs once per physics step, so it works on plain floats.
+    """
 
     def __init__(self, waypoints: np.ndarray, speed: float, yaw_rate: float) -> None:
         self.waypoints = waypoints
+        self._segments: list[tuple[float, float, float, float, float, float]] = []
         durations = []
         for start, end in zip(waypoints[:-1], waypoints[1:], strict=True):
             distance = float(np.hypot(*(end[:2] - start[:2])))
-            turn = abs(wrap_angle(end[2] - start[2]))
-            durations.append(max(distance / speed, turn / yaw_rate, 1e-9))
+            turn = wrap_angle(end[2] - start[2])
+            durations.append(max(distance / speed, abs(turn) / yaw_rate, 1e-9))
+            self._segments.append(
+                (float(start[0]), float(start[1]), float(start[2]), float(end[0] - start[0]),
+                 float(end[1] - start[1]), turn)
+            )  # fmt: skip
         self.segment_end_times = np.cumsum(durations)
+        self._end_times = [float(t) for t in self.segment_end_times]
         self.elapsed = 0.0
 
     @property
     def duration(self) -> float:
-        return float(self.segment_end_times[-1])
+        return self._end_times[-1]
 
     def advance(self, dt: float) -> tuple[np.ndarray, bool]:
         """Advance by ``dt`` seconds; return the (x, y, yaw) target and whether the path is finished."""
         self.elapsed = min(self.elapsed + dt, self.duration)
-        segment = int(np.searchsorted(self.segment_end_times, self.elapsed - 1e-12))
-        segment = min(segment, len(self.segment_end_times) - 1)
-        begin_time = 0.0 if segment == 0 else float(self.segment_end_times[segment - 1])
-        fraction = (self.elapsed - begin_time) / (self.segment_end_times[segment] - begin_time)
-        start, end = self.waypoints[segment], self.waypoints[segment + 1]
-        target = start + fraction * np.array([*(end[:2] - start[:2]), wrap_angle(end[2] - start[2])])
+        segment = min(bisect.bisect_left(self._end_times, self.elapsed - 1e-12), len(self._end_times) - 1)
+        begin_time = 0.0 if segment == 0 else self._end_times[segment - 1]
+        fraction = (self.elapsed - begin_time) / (self._end_times[segment] - begin_time)
+        x, y, yaw, dx, dy, turn = self._segments[segment]
+        target = np.array([x + fraction * dx, y + fraction * dy, yaw + fraction * turn])
         return target, self.elapsed >= self.duration
 
 
@@ -171,10 +181,12 @@ class Robot(abc.ABC):
         base_name = p.getBodyInfo(self.body_id, physicsClientId=self._client)[0].decode()
         self.base_link = base_name
         self._link_index[base_name] = -1
+        self._link_parent: dict[int, int] = {}
         for index in range(p.getNumJoints(self.body_id, physicsClientId=self._client)):
             info = p.getJointInfo(self.body_id, index, physicsClientId=self._client)
             link_name = info[12].decode()
             self._link_index[link_name] = index
+            self._link_parent[index] = int(info[16])
             if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
                 joints.append(
                     JointInfo(
@@ -335,6 +347,29 @@ class Robot(abc.ABC):
         except KeyError:
             raise ValueError(f"robot {self.name!r}: no link {link!r}; links: {self.link_names}") from None
 
+    def links_moved_by(self, joint_names: list[str]) -> frozenset[int]:
+        """pybullet link indices that any of ``joint_names`` moves: each joint's child link and its subtree.
+
+        Raises:
+            ValueError: An unknown movable joint.
+        """
+        roots = {self.joint(name).index for name in joint_names}
+        moved = set()
+        for index in self._link_parent:
+            ancestor = index
+            while ancestor >= 0 and ancestor not in roots:
+                ancestor = self._link_parent[ancestor]
+            if ancestor >= 0:
+                moved.add(index)
+        return frozenset(moved)
+
+    def limb_links(self) -> dict[str, frozenset[int]]:
+        """pybullet link indices per limb group (e.g. ``"arms"``, ``"legs"``); empty for a robot without limbs.
+
+        Scenes use it to tell which part of a robot touches an object (criteria only).
+        """
+        return {}
+
     def transform_link_to_world(self, link: str) -> np.ndarray:
         """4x4 pose of the URDF frame of ``link`` in the world."""
         index = self.link_index(link)
@@ -438,7 +473,7 @@ class Robot(abc.ABC):
     def base_pose(self) -> np.ndarray:
         """Planar base pose ``[x, y, yaw]`` (m, m, rad) of the base link frame."""
         transform = self.transform_base_to_world()
-        return np.array([transform[0, 3], transform[1, 3], quaternion_yaw(matrix_to_pose(transform)[1])])
+        return np.array([transform[0, 3], transform[1, 3], rotation_yaw(transform)])
 
     @property
     def ground_point(self) -> np.ndarray:
@@ -452,6 +487,7 @@ class Robot(abc.ABC):
 
     def _attach_base_constraint(self) -> None:
         """Create the JOINT_FIXED constraint that carries the base (see design §7: never teleport)."""
+        self._base_max_force = float(self.base_constraint_max_force())
         position_in_com, orientation_in_com = matrix_to_pose(self._transform_base_link_to_com)
         self._constraint_id = p.createConstraint(
             self.body_id,
@@ -478,11 +514,12 @@ class Robot(abc.ABC):
     def _apply_base_target(self) -> None:
         if self._constraint_id is None:
             return
+        x, y, yaw = (float(v) for v in self._base_target)
         p.changeConstraint(
             self._constraint_id,
-            jointChildPivot=self._base_target_position().tolist(),
-            jointChildFrameOrientation=yaw_quaternion(self._base_target[2]).tolist(),
-            maxForce=self.base_constraint_max_force(),
+            jointChildPivot=[x, y, float(self._ground[2]) + self._base_height()],
+            jointChildFrameOrientation=[0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)],
+            maxForce=self._base_max_force,
             physicsClientId=self._client,
         )
 

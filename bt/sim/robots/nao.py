@@ -8,6 +8,7 @@ would cost solver time). Legs do not collide with the ground plane but do with o
 
 from __future__ import annotations
 
+import math
 import os
 from typing import ClassVar
 
@@ -55,12 +56,12 @@ def leg_angles(torso_height: float) -> tuple[float, float, float]:
         raise ValueError(f"torso height must be in [{MIN_HEIGHT}, {MAX_HEIGHT:.4f}] m, got {torso_height}")
     knee_height = torso_height - dims.HIP_OFFSET_Z - dims.THIGH_LENGTH
     ankle_height = min(dims.FOOT_HEIGHT, knee_height)
-    knee = float(np.arccos(np.clip((knee_height - ankle_height) / dims.TIBIA_LENGTH, 0.0, 1.0)))
+    knee = math.acos(min(max((knee_height - ankle_height) / dims.TIBIA_LENGTH, 0.0), 1.0))
     flat_until = 1.0
     if knee <= flat_until:
         ankle = -knee
     else:
-        ankle = -flat_until + (knee - flat_until) / (np.pi / 2 - flat_until) * (0.9227 + flat_until)
+        ankle = -flat_until + (knee - flat_until) / (math.pi / 2 - flat_until) * (0.9227 + flat_until)
     return 0.0, knee, float(ankle)
 
 
@@ -169,7 +170,10 @@ class Nao(Robot):
             forces=[0.0] * len(self._leg_indices),
             physicsClientId=client,
         )
-        self._leg_pose = np.array([rest[n] for n in self._leg_order])
+        self._leg_pose = [float(rest[n]) for n in self._leg_order]
+        self._leg_reset_positions = [[v] for v in self._leg_pose]
+        self._leg_zero_velocities = [[0.0] for _ in self._leg_order]
+        self._leg_reset_velocities = self._leg_zero_velocities
         self._attach_base_constraint()
         width, height = (int(v) for v in self.options["camera_size"])
         for camera_name, link in (("top", "CameraTop"), ("bottom", "CameraBottom")):
@@ -219,6 +223,13 @@ class Nao(Robot):
         self.arm_joints(side)
         return self.transform_link_to_world("LHandTip" if side == "left" else "RHandTip")
 
+    def limb_links(self) -> dict[str, frozenset[int]]:
+        """Link indices of ``"arms"`` (both arms, shoulders to hand tips) and ``"legs"`` (pelvis to soles)."""
+        return {
+            "arms": self.links_moved_by([f"{s}ShoulderPitch" for s in "LR"]),
+            "legs": self.links_moved_by([f"{s}HipRoll" for s in "LR"]),
+        }
+
     # ---------------------------------------------------------------- posture
     @property
     def torso_height(self) -> float:
@@ -267,57 +278,56 @@ class Nao(Robot):
             self._posture_motion = (self._height, height, 0.0, float(duration))
         return float(duration)
 
-    def _leg_targets(self, swing: float) -> dict[str, float]:
+    def _leg_pose_values(self, swing: float) -> list[float]:
+        """Leg joint positions (rad) in ``_leg_order`` (left then right, ``LEG_JOINT_SUFFIXES`` each)."""
         hip, knee, ankle = leg_angles(self._height)
-        targets = {}
-        for side, phase in (("left", 0.0), ("right", np.pi)):
-            s = side[0].upper()
-            offset = swing * np.sin(self._walk_phase + phase)
-            lift = swing * max(0.0, np.cos(self._walk_phase + phase))
+        values: list[float] = []
+        for phase in (0.0, math.pi):
+            offset = swing * math.sin(self._walk_phase + phase)
+            lift = swing * max(0.0, math.cos(self._walk_phase + phase))
             hip_side = min(max(hip + offset - 0.5 * lift, -1.5358), 0.4840)
             knee_side = min(max(knee + lift, -0.0923), 2.1125)
             ankle_side = -(hip_side + knee_side) if knee <= 1.0 else ankle
-            targets.update(
-                {
-                    f"{s}HipRoll": 0.0,
-                    f"{s}HipPitch": float(hip_side),
-                    f"{s}KneePitch": float(knee_side),
-                    f"{s}AnklePitch": float(min(max(ankle_side, -1.1895), 0.9227)),
-                    f"{s}AnkleRoll": 0.0,
-                }
-            )
-        return targets
+            values += [0.0, hip_side, knee_side, min(max(ankle_side, -1.1895), 0.9227), 0.0]
+        return values
+
+    def _leg_targets(self, swing: float) -> dict[str, float]:
+        names = [f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES]
+        return dict(zip(names, self._leg_pose_values(swing), strict=True))
 
     def pre_step(self, dt: float) -> None:
-        previous = self._base_target.copy()
+        previous_x, previous_y, previous_yaw = (float(v) for v in self._base_target)
         legs_change = self._posture_motion is not None or self._swing_weight > 0
         if self._posture_motion is not None:
             start, end, elapsed, duration = self._posture_motion
             elapsed = min(elapsed + dt, duration)
-            blend = 0.5 - 0.5 * np.cos(np.pi * elapsed / duration)
+            blend = 0.5 - 0.5 * math.cos(math.pi * elapsed / duration)
             self._height = start + (end - start) * blend
             self._posture_motion = None if elapsed >= duration else (start, end, elapsed, duration)
             self._apply_base_target()
         super().pre_step(dt)
-        travelled = float(np.hypot(*(self._base_target[:2] - previous[:2]))) + 0.05 * abs(
-            self._base_target[2] - previous[2]
-        )
+        x, y, yaw = (float(v) for v in self._base_target)
+        travelled = math.hypot(x - previous_x, y - previous_y) + 0.05 * abs(yaw - previous_yaw)
         moving = travelled > 1e-7 and self.options["leg_swing"]
-        self._walk_phase = (self._walk_phase + np.pi * travelled / self.options["stride"]) % (2 * np.pi)
+        self._walk_phase = (self._walk_phase + math.pi * travelled / self.options["stride"]) % (2 * math.pi)
         rate = dt / 0.2
         self._swing_weight = (
             min(1.0, self._swing_weight + rate) if moving else max(0.0, self._swing_weight - rate)
         )
-        velocities = np.zeros(len(self._leg_order))
         if legs_change or self._swing_weight > 0:
-            targets = self._leg_targets(0.35 * self._swing_weight)
-            pose = np.array([targets[n] for n in self._leg_order])
-            velocities = (pose - self._leg_pose) / dt
+            pose = self._leg_pose_values(0.35 * self._swing_weight)
+            self._leg_reset_velocities = [
+                [(new - old) / dt] for new, old in zip(pose, self._leg_pose, strict=True)
+            ]
             self._leg_pose = pose
+            self._leg_reset_positions = [[v] for v in pose]
+        elif self._leg_reset_velocities is not self._leg_zero_velocities:
+            self._leg_reset_velocities = self._leg_zero_velocities
+        # The reset runs every step even when the pose holds: unpowered leg joints would sag between steps.
         p.resetJointStatesMultiDof(
             self.body_id,
             self._leg_indices,
-            [[v] for v in self._leg_pose],
-            [[v] for v in velocities],
+            self._leg_reset_positions,
+            self._leg_reset_velocities,
             physicsClientId=self._client,
         )
