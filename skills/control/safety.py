@@ -26,7 +26,12 @@ def ellipsoid_sum_margin(length: np.ndarray, minor_semi_axis: np.ndarray) -> np.
 
 
 def distance_to_spheroid(
-    points: np.ndarray, focus_a: np.ndarray, focus_b: np.ndarray, sum_margin: np.ndarray, iterations: int = 60
+    points: np.ndarray,
+    focus_a: np.ndarray,
+    focus_b: np.ndarray,
+    sum_margin: np.ndarray,
+    iterations: int = 60,
+    tolerance: float = 1e-8,
 ) -> np.ndarray:
     """Euclidean distance (m) from points to the solid spheroids ``|F1-s| + |F2-s| <= |F1-F2| + eps``.
 
@@ -35,7 +40,10 @@ def distance_to_spheroid(
         focus_a: (e, 3) first foci.
         focus_b: (e, 3) second foci.
         sum_margin: (e,) ``eps`` (m), > 0.
-        iterations: Bisection iterations.
+        iterations: Largest number of bisection iterations.
+        tolerance: Bisection stops once every bracket on the root ``s`` is narrower than this (the
+            distance error is of the order of ``tolerance`` times the minor semi-axis); about 30
+            iterations instead of 60, and a DangerNear check runs every tick for every guarded motion.
 
     Returns:
         (p, e) distances; 0 inside an ellipsoid.
@@ -67,6 +75,8 @@ def distance_to_spheroid(
     lo = z1 - 1.0
     hi = np.sqrt((r0 * z0) ** 2 + z1**2) - 1.0
     for _ in range(iterations):
+        if float(np.max(hi - lo, initial=0.0)) < tolerance:
+            break
         s = 0.5 * (lo + hi)
         g = (r0 * z0 / (s + r0)) ** 2 + (z1 / (s + 1.0)) ** 2 - 1.0
         lo = np.where(g > 0, s, lo)

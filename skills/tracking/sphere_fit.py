@@ -84,7 +84,12 @@ def fit_sphere(
             def residual(x: np.ndarray) -> np.ndarray:
                 return np.linalg.norm(points - x[:3], axis=1) - x[3]
 
-            sol = least_squares(residual, np.concatenate([centre, [r]]), method="lm")
+            def jacobian(x: np.ndarray) -> np.ndarray:
+                diff = points - x[:3]
+                return np.column_stack([-diff / np.linalg.norm(diff, axis=1)[:, None], -np.ones(len(points))])
+
+            # The analytic Jacobian spares LM its finite differences (4x fewer residual calls).
+            sol = least_squares(residual, np.concatenate([centre, [r]]), jac=jacobian, method="lm")
             centre, r = sol.x[:3], float(sol.x[3])
             jac = sol.jac
         else:
@@ -92,7 +97,11 @@ def fit_sphere(
             def residual_fixed(x: np.ndarray) -> np.ndarray:
                 return np.linalg.norm(points - x, axis=1) - r
 
-            sol = least_squares(residual_fixed, centre, method="lm")
+            def jacobian_fixed(x: np.ndarray) -> np.ndarray:
+                diff = points - x
+                return -diff / np.linalg.norm(diff, axis=1)[:, None]
+
+            sol = least_squares(residual_fixed, centre, jac=jacobian_fixed, method="lm")
             centre = sol.x
             jac = sol.jac
         res = sol.fun
