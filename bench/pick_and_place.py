@@ -4,12 +4,16 @@
    sphere paths and the depth noise) and reports the success rate with its 95 % Wilson interval, the
    tracking RMSE (the scene's ``tracking_rmse_m`` criterion: camera estimates against ground truth), the
    sim/wall ratio, and from the traces how often Evade ran and how often the tree planned again.
-2. Planning on the scene's own problem (retract pose over the table to the pose over the tray, the
+2. Rendering, the dominant cost of a tick: the median time of one 160x120 tiny-renderer frame with the
+   arm's visual meshes and with its collision-mesh stand-in (``camera_stand_in``), interleaved in one
+   process; then ``--render-ab N`` seeds run with the stand-in on and off, the two runs of a seed side by
+   side on the two workers (same load), for the sim/wall ratio of whole episodes.
+3. Planning on the scene's own problem (retract pose over the table to the pose over the tray, the
    cell's static boxes plus a sphere sitting on the straight route, a held-object ball at the hand): our
    RRT-Connect against OMPL's RRTConnect with the same collision checker and edge resolution, reusing
    ``bench/planning.py``'s runners. OMPL rows are skipped with a message when ``ompl`` is absent.
 
-Usage: ``python bench/pick_and_place.py [--seeds 20] [--workers 2] [--plan-seeds 20] [--out DIR]``
+Usage: ``python bench/pick_and_place.py [--seeds 20] [--workers 2] [--render-ab 6] [--plan-seeds 20] [--out DIR]``
 Figures measured while other jobs load the machine are noisy, the sim/wall ratio most of all.
 """
 
@@ -22,6 +26,7 @@ import os
 import statistics
 import sys
 import tempfile
+import time
 
 import numpy as np
 import pybullet_data
@@ -122,6 +127,55 @@ def bench_episodes(seeds: int, workers: int, out: str) -> dict[str, float]:
     return {"success": summary.rate, "rmse": rmse_all, "realtime": sim_total / wall_total}
 
 
+# ----------------------------------------------------------------------------------------- rendering
+def bench_frame_cost(frames: int = 40) -> None:
+    """Median capture time (ms) of the scene cameras with and without the arm's stand-in, interleaved."""
+    worlds = {}
+    for stand_in in (False, True):
+        world = World(
+            scene="pick_and_place", seed=1, options={"camera_size": [160, 120], "camera_stand_in": stand_in}
+        )
+        world.add_robot("arm", {"model": "panda"})
+        world.ready()
+        worlds[stand_in] = world
+    times: dict[bool, list[float]] = {False: [], True: []}
+    try:
+        for k in range(frames):
+            for stand_in, world in worlds.items():
+                world.step(12)
+                camera = world.camera(("scene", "side")[k % 2])
+                started = time.perf_counter()
+                camera.capture(segmentation=False)
+                times[stand_in].append(time.perf_counter() - started)
+    finally:
+        for world in worlds.values():
+            world.close()
+    visual, stand_in = (statistics.median(times[flag]) * 1e3 for flag in (False, True))
+    print(f"\nRendering: one 160x120 frame (tiny renderer, RGB + depth), {frames} frames each, interleaved")
+    print(f"{'arm rendered with':28s} {'median ms':>10s}")
+    print(f"{'visual meshes (~100k tris)':28s} {visual:10.1f}")
+    print(f"{'collision stand-in (~3.5k)':28s} {stand_in:10.1f}")
+    print(f"stand-in / visual: {stand_in / visual:.2f}")
+
+
+def bench_stand_in_episodes(seeds: int, workers: int, out: str) -> None:
+    """sim/wall of whole episodes with the stand-in on and off, the two runs of a seed side by side."""
+    grid = [{}, {"world.options.camera_stand_in": False}]
+    episodes = batch.plan(SCENARIO, range(seeds), grid, [], out)
+    episodes.sort(key=lambda e: (e.seed, json.dumps(e.params, sort_keys=True)))  # pairs run together
+    rows = batch.execute(episodes, out, workers=workers)
+    print(f"\nEpisodes with and without the stand-in, seeds 0..{seeds - 1}, pairs side by side")
+    print(f"{'arm rendered with':28s} {'success':>8s} {'sim s':>7s} {'wall s':>7s} {'sim/wall':>8s}")
+    totals = {}
+    for label, params in (("collision stand-in", {}), ("visual meshes", grid[1])):
+        chosen = [r for r in rows if r["params"] == params]
+        sim, wall = sum(r["sim_time"] for r in chosen), sum(r["wall_time"] for r in chosen)
+        totals[label] = sim / wall
+        ok = sum(bool(r["success"]) for r in chosen)
+        print(f"{label:28s} {ok:>5d}/{len(chosen):<2d} {sim:7.1f} {wall:7.1f} {sim / wall:7.2f}x")
+    print(f"speed-up of the stand-in: {totals['collision stand-in'] / totals['visual meshes']:.2f}x")
+
+
 # ----------------------------------------------------------------------------------------- planning
 def scene_planning_problem() -> PlanningProblem:
     """The carry of the pick-and-place tree as a fixed planning problem (sphere on the straight route)."""
@@ -195,16 +249,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=20, help="episodes (seeds 0..N-1)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--plan-seeds", type=int, default=20)
+    parser.add_argument(
+        "--render-ab", type=int, default=6, help="seeds run with the stand-in on and off (0: skip)"
+    )
     parser.add_argument("--out", default=None, help="batch directory (default: a temporary one)")
     parser.add_argument("--skip-episodes", action="store_true", help="only the planning comparison")
     args = parser.parse_args(argv)
     print(f"{os.cpu_count()} cores; timings are noisy when other jobs share the machine")
     if not args.skip_episodes:
-        if args.out:
-            bench_episodes(args.seeds, args.workers, args.out)
-        else:
-            with tempfile.TemporaryDirectory() as out:
-                bench_episodes(args.seeds, args.workers, out)
+        with tempfile.TemporaryDirectory() as scratch:
+            out = args.out or scratch
+            bench_episodes(args.seeds, args.workers, os.path.join(out, "episodes"))
+            bench_frame_cost()
+            if args.render_ab > 0:
+                bench_stand_in_episodes(args.render_ab, args.workers, os.path.join(out, "stand_in"))
     bench_planning(args.plan_seeds)
     return 0
 
