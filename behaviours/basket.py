@@ -60,15 +60,26 @@ def _team_out_port() -> dict[str, PortInformation]:
 
 
 class ArmChain:
-    """Forward kinematics of one arm's hooking chain with pinocchio, in the world frame.
+    """Forward kinematics of one arm's hooking chain, in the world frame, for one or many configurations.
 
     The chain is the robot's ``SKELETON`` limb ``<side>_arm`` (torso top -> shoulder -> elbow -> wrist ->
     hand tip); the other joints stay at their values when the object was made and the base stays put.
+    The constant parts (joint placements, axes, frame placements) come from the robot's pinocchio model;
+    :meth:`batch` composes them with the arm joints' rotations for K configurations at once in numpy
+    (the search evaluates thousands of configurations per tick; one pinocchio call per configuration
+    plus a Python loop over the frames cost ~25 us each). :meth:`reference` is pinocchio's own
+    ``framesForwardKinematics`` for one configuration (tests compare the two).
 
     Args:
         robot: A NAO adapter.
         side: ``"left"`` or ``"right"``.
+
+    Raises:
+        ValueError: An arm joint that is not a revolute joint about x, y or z, or a chain frame that
+            does not hang off the arm joints or the fixed root.
     """
+
+    _AXES = {"RX": 0, "RY": 1, "RZ": 2}
 
     def __init__(self, robot: Any, side: str) -> None:
         import pinocchio as pin
@@ -81,12 +92,86 @@ class ArmChain:
         self.frame_ids = [self.model.getFrameId(link) for link, _ in limb]
         self.offsets = [np.asarray(offset, dtype=float) for _, offset in limb]
         self.q = robot.pinocchio_q()
-        self.indices = [self.model.joints[self.model.getJointId(n)].idx_q for n in self.joint_names]
+        joint_ids = [self.model.getJointId(n) for n in self.joint_names]
+        self.indices = [self.model.joints[j].idx_q for j in joint_ids]
         self.transform_base_to_world = robot.transform_base_to_world()
         self.limits = robot.joint_limits(self.joint_names)
+        # Constants of the serial chain: the arm joints must form a chain from the fixed root.
+        self._axes = []
+        self._placements = []
+        for position, joint in enumerate(joint_ids):
+            kind = self.model.joints[joint].shortname().replace("JointModel", "")
+            if kind not in self._AXES:
+                raise ValueError(f"ArmChain: joint {self.names(joint)} is {kind}, not a revolute x/y/z joint")
+            parent = int(self.model.parents[joint])
+            expected = 0 if position == 0 else joint_ids[position - 1]
+            if parent != expected:
+                raise ValueError(
+                    f"ArmChain: joint {self.names(joint)} does not follow the previous arm joint"
+                )
+            placement = self.model.jointPlacements[joint]
+            self._axes.append(self._AXES[kind])
+            self._placements.append((np.array(placement.rotation), np.array(placement.translation)))
+        # Each chain vertex: (number of arm joints above it, its point in that joint's frame).
+        self._vertex_depth = []
+        self._vertex_local = []
+        for frame_id, offset in zip(self.frame_ids, self.offsets, strict=True):
+            frame = self.model.frames[frame_id]
+            parent = int(frame.parentJoint)
+            if parent == 0:
+                depth = 0
+            elif parent in joint_ids:
+                depth = joint_ids.index(parent) + 1
+            else:
+                raise ValueError(f"ArmChain: frame {frame.name} does not hang off the arm joints or the root")
+            self._vertex_depth.append(depth)
+            placement = frame.placement
+            self._vertex_local.append(np.array(placement.rotation) @ offset + np.array(placement.translation))
+
+    def names(self, joint: int) -> str:
+        """The pinocchio name of joint index ``joint``."""
+        return str(self.model.names[joint])
+
+    def batch(self, arm_q: np.ndarray) -> np.ndarray:
+        """(K, m, 3) chain vertices (m, world frame) for K arm configurations ``arm_q`` (K, 5) (rad)."""
+        configurations = np.asarray(arm_q, dtype=float)
+        if configurations.ndim != 2 or configurations.shape[1] != len(self.joint_names):
+            raise ValueError(f"arm_q must be (K, {len(self.joint_names)}), got {configurations.shape}")
+        count = configurations.shape[0]
+        rotation = np.broadcast_to(np.eye(3), (count, 3, 3))
+        translation = np.zeros((count, 3))
+        frames = [(rotation, translation)]
+        cos, sin = np.cos(configurations), np.sin(configurations)
+        for position, (axis, (fixed_rotation, fixed_translation)) in enumerate(
+            zip(self._axes, self._placements, strict=True)
+        ):
+            translation = translation + rotation @ fixed_translation
+            rotation = rotation @ fixed_rotation
+            turn = np.zeros((count, 3, 3))
+            a, b = (axis + 1) % 3, (axis + 2) % 3
+            turn[:, axis, axis] = 1.0
+            turn[:, a, a] = cos[:, position]
+            turn[:, b, b] = cos[:, position]
+            turn[:, a, b] = -sin[:, position]
+            turn[:, b, a] = sin[:, position]
+            rotation = rotation @ turn
+            frames.append((rotation, translation))
+        local = np.stack(
+            [
+                np.einsum("kij,j->ki", frames[depth][0], point) + frames[depth][1]
+                for depth, point in zip(self._vertex_depth, self._vertex_local, strict=True)
+            ],
+            axis=1,
+        )
+        to_world = self.transform_base_to_world
+        return local @ to_world[:3, :3].T + to_world[:3, 3]
 
     def __call__(self, arm_q: np.ndarray) -> np.ndarray:
         """(m, 3) chain vertices (m, world frame) for the arm joints ``arm_q`` (rad, shoulder to wrist)."""
+        return self.batch(np.asarray(arm_q, dtype=float)[None])[0]
+
+    def reference(self, arm_q: np.ndarray) -> np.ndarray:
+        """:meth:`__call__` computed by pinocchio's ``framesForwardKinematics`` (for tests)."""
         self.q[self.indices] = arm_q
         self._pin.framesForwardKinematics(self.model, self.data, self.q)
         local = np.array(
@@ -97,6 +182,15 @@ class ArmChain:
         )
         rotation, translation = self.transform_base_to_world[:3, :3], self.transform_base_to_world[:3, 3]
         return local @ rotation.T + translation
+
+
+def _planar(pose: np.ndarray) -> np.ndarray:
+    """4x4 transform of a planar pose [x, y, yaw] (m, m, rad)."""
+    c, sn = np.cos(pose[2]), np.sin(pose[2])
+    transform = np.eye(4)
+    transform[:2, :2] = [[c, -sn], [sn, c]]
+    transform[:2, 3] = pose[:2]
+    return transform
 
 
 class _TeamLeaf(BehaviourWithPorts, register=False):
@@ -355,11 +449,19 @@ class Entangle(_TeamLeaf, register=False):
     Z (the joints the search may move) is this arm's five joints. Nodes are scored by eq. (4) with
     per-cell weights: ``segment_weights`` per chain segment times ``own_edge_weight`` on the loop edges
     F assigned to this agent and ``other_edge_weight`` on the partners' edges; partners' chains are
-    penalised (beta) and kept ``partner_margin`` away. The search ends when Algorithm 3 holds between this
-    agent's best node and a partner's published plan (then both plans are agreed), or fails at the node
-    budget. A plateau of the GLI (the seed's single-agent exit) publishes this agent's plan for the
-    partners; with ``agents`` = 1 it ends the search. ``eigen`` (a dict of
-    :meth:`EigenEntanglement.as_dict`) makes the search run in the eigen-entanglement subspace.
+    penalised (beta). Tree edges keep ``path_margin`` from the partners' chains (their published plans
+    once out: a partner's new plan cuts off the branches that pass too close to it); the node that ends
+    the search keeps ``partner_margin``. The search ends when Algorithm 3 holds between a node of this
+    agent and a partner's published plan (then both plans are agreed), or fails at the node budget.
+
+    Agreement: at a GLI plateau (the seed's single-agent exit) the agent publishes a plan. Partners that
+    are alike (same robot and arm; checked on the current chains) are each other's mirror image from base
+    to base, so the plan published is the best node that would be Alg. 3-secure with its own mirror image
+    (it leaves the partner the room it takes), and a partner's plan joints are a hint for this agent:
+    the search first tries to connect to them (RRT-Connect) and then draws a share of its samples near
+    them. Both only change the expansion order; the goal stays Alg. 3 on real chains. With ``agents`` = 1
+    the plateau ends the search. ``eigen`` (a dict of :meth:`EigenEntanglement.as_dict`) makes the search
+    sample in the eigen-entanglement subspace (full space too after ``eigen_fallback`` nodes).
     """
 
     INPUT_PORTS = {
@@ -378,7 +480,16 @@ class Entangle(_TeamLeaf, register=False):
         "eigen": PortInformation(
             dict, required=False, default_value={}, description="eigen-entanglement basis"
         ),
+        "eigen_fallback": PortInformation(
+            int,
+            required=False,
+            default_value=1200,
+            description="nodes after which an eigen-subspace search also samples the full joint space",
+        ),
         "max_nodes": PortInformation(int, required=False, default_value=4000, description="search budget"),
+        "parents_per_round": PortInformation(
+            int, required=False, default_value=4, description="best nodes expanded together per search round"
+        ),
         "nodes_per_tick": PortInformation(
             int, required=False, default_value=400, description="nodes per tick"
         ),
@@ -407,6 +518,18 @@ class Entangle(_TeamLeaf, register=False):
             required=False,
             default_value=0.065,
             description="clearance (m) of the path to a secure node from partners' plans (two arm radii)",
+        ),
+        "path_repair": PortInformation(
+            float,
+            required=False,
+            default_value=0.15,
+            description="wall s to re-plan the path to a secure node whose tree path nears a partner's plan",
+        ),
+        "mirror_plans": PortInformation(
+            bool,
+            required=False,
+            default_value=True,
+            description="publish plans that secure the loop with their mirror image at an alike partner",
         ),
         "hook_margin": PortInformation(
             float,
@@ -466,6 +589,7 @@ class Entangle(_TeamLeaf, register=False):
             cloud = voxel_downsample(cloud, 0.01)
         self.problem = HookProblem(
             forward_kinematics=fk,
+            batch_kinematics=fk.batch,
             loop=loop,
             joint_limits=fk.limits,
             partner_chains=partners,
@@ -478,7 +602,7 @@ class Entangle(_TeamLeaf, register=False):
             ),
             segment_radii=np.asarray(ARM_SEGMENT_RADII),
             obstacle_points=cloud if len(cloud) else None,
-            partner_margin=self.get_input("partner_margin"),
+            partner_margin=min(self.get_input("partner_margin"), self.get_input("path_margin")),
         )
         eigen = self.get_input("eigen")
         subspace = EigenEntanglement.from_dict(eigen) if eigen else None
@@ -489,10 +613,14 @@ class Entangle(_TeamLeaf, register=False):
             start,
             rng,
             secure=None if single else self._secure_with_partners,
+            secure_filter=None if single else self._preliminary_with_partners,
             subspace=subspace,
+            subspace_fallback=self.get_input("eigen_fallback") if subspace is not None else None,
             max_nodes=self.get_input("max_nodes"),
+            parents=self.get_input("parents_per_round"),
             stop_on_plateau=single,
             path_check=None if single else self._path_clear_of_partner_plans,
+            path_repair=0.0 if single else self.get_input("path_repair"),
         )
         self.loop = loop
         self.partner_chains = partners
@@ -501,6 +629,10 @@ class Entangle(_TeamLeaf, register=False):
         self.fk = fk
         self.side = side
         self.published = False
+        self.published_compatible = False
+        self.mirrors: dict[str, np.ndarray] = {}
+        self.started_at = float(self.clock.now)
+        self.attracted_to: list[float] | None = None
         self.path: list[np.ndarray] = []
         self.search_seconds = 0.0
         self.phase = "search"
@@ -530,12 +662,40 @@ class Entangle(_TeamLeaf, register=False):
             self.partner_chains = chains
             if self._partner_plans():
                 self.search.check_tree()
+        # Alike partners: a partner's plan joints, applied to this arm, give its mirror image, a likely
+        # complement (the expansion order only; the goal stays Alg. 3).
+        hints = [e["plan_q"] for n, e in self._partners(team).items() if n in self.mirrors and "plan_q" in e]
+        hint = hints[0] if hints else None
+        if hint != self.attracted_to:
+            self.search.attract(None if hint is None else np.asarray(hint, dtype=float))
+            self.attracted_to = hint
+            if hint is not None:
+                target = np.clip(np.asarray(hint, dtype=float), self.fk.limits[:, 0], self.fk.limits[:, 1])
+                self.search.connect(target, seconds=self.get_input("path_repair"))
 
     def _path_clear_of_partner_plans(self, sweep: np.ndarray) -> bool:
         """This arm moves (and later withdraws) while partners hold their plans: keep two arm radii."""
         plans = self._partner_plans()
         clearance_needed = self.get_input("path_margin")
         return all(segment_distances_batch(sweep, plan).min() > clearance_needed for plan in plans.values())
+
+    def _preliminary_with_partners(self, chains: np.ndarray) -> np.ndarray:
+        """(K,) necessary conditions of :meth:`_secure_with_partners` for K chains at once: with some
+        partner plan, Alg. 3's preliminary hook (internal vertices beyond r_int of the other's ends) and
+        the partner clearance."""
+        ok = np.zeros(chains.shape[0], dtype=bool)
+        needed = self.r_int + self.hook_margin
+        margin = self.get_input("partner_margin")
+        for plan in self._partner_plans().values():
+            mine_to_ends = np.linalg.norm(chains[:, 1:-1, None, :] - plan[None, None, [0, -1], :], axis=3)
+            ends_to_plan = np.linalg.norm(chains[:, [0, -1], None, :] - plan[None, None, 1:-1, :], axis=3)
+            spread = np.minimum(mine_to_ends.min(axis=(1, 2)), ends_to_plan.min(axis=(1, 2)))
+            candidate = spread > needed
+            if np.any(candidate):
+                apart = segment_distances_batch(chains[candidate], plan).min(axis=(1, 2)) > margin
+                candidate[np.flatnonzero(candidate)[~apart]] = False
+            ok |= candidate
+        return ok
 
     def _secure_with_partners(self, chain: np.ndarray) -> bool:
         plans = self._partner_plans()
@@ -572,6 +732,78 @@ class Entangle(_TeamLeaf, register=False):
         self._set_output("search_nodes", int(self.search.result().nodes))
         self._set_output("search_seconds", float(self.search_seconds))
 
+    def _mirror_maps(self, team: dict, chain: np.ndarray) -> dict[str, np.ndarray]:
+        """Partner -> 4x4 map of this agent's world points to the partner's mirror image (planar base to base).
+
+        The hookers are alike (same robot, posture and arm): the partner's chain for the same arm joints is
+        this agent's chain carried from its base to the partner's. Kept only when the current chains agree
+        with that within 3 cm (same pose now, e.g. the ready arms), else the agents are not alike.
+        """
+        maps = {}
+        mine = self.robot.base_pose()
+        for name, entry in self._partners(team).items():
+            if "base" not in entry or "chain" not in entry or float(entry.get("t", -1e9)) < self.started_at:
+                continue  # only entries published since this search began (bases hold still while hooking)
+            mapping = _planar(np.asarray(entry["base"], dtype=float)) @ np.linalg.inv(_planar(mine))
+            predicted = chain @ mapping[:3, :3].T + mapping[:3, 3]
+            if np.max(np.linalg.norm(predicted - np.asarray(entry["chain"], dtype=float), axis=1)) < 0.03:
+                maps[name] = mapping
+        return maps
+
+    def _mirror_compatible(self, chains: np.ndarray) -> np.ndarray:
+        """(K,) True where a chain and its mirror image at every partner pass the preliminary hook and the
+        partner clearance (the batched part of :meth:`_secure_with_partners`)."""
+        ok = np.ones(chains.shape[0], dtype=bool)
+        needed = self.r_int + self.hook_margin
+        margin = self.get_input("partner_margin")
+        for mapping in self.mirrors.values():
+            mirrored = chains @ mapping[:3, :3].T + mapping[:3, 3]
+            spread = np.minimum(
+                np.linalg.norm(chains[:, 1:-1, None, :] - mirrored[:, None, [0, -1], :], axis=3).min(
+                    axis=(1, 2)
+                ),
+                np.linalg.norm(mirrored[:, 1:-1, None, :] - chains[:, None, [0, -1], :], axis=3).min(
+                    axis=(1, 2)
+                ),
+            )
+            ok &= spread > needed
+            for index in np.flatnonzero(ok):
+                ok[index] = segment_distances_batch(chains[index : index + 1], mirrored[index]).min() > margin
+        return ok
+
+    def _publish_plan(self) -> None:
+        """Publish the plan partners search against: the best node that would secure the loop with its own
+        mirror image at each partner (it leaves the partner the same room), else the best node."""
+        search = self.search
+        linked = np.asarray(search.linked_nodes, dtype=int)
+        node = None
+        if self.mirrors and linked.size:
+            alive = linked[np.isfinite(search.scores[linked])]
+            candidates = alive[np.argsort(-search.scores[alive], kind="stable")][:300]
+            candidates = candidates[self._mirror_compatible(search.chains[candidates])]
+            for candidate in candidates[:20]:
+                chain = search.chains[candidate]
+                if all(
+                    secure_pair(
+                        Manipulator(chain), Manipulator(chain @ m[:3, :3].T + m[:3, 3]), self.loop
+                    ).secure
+                    for m in self.mirrors.values()
+                ):
+                    node = int(candidate)
+                    break
+        compatible = node is not None
+        if not compatible and self.published:
+            return  # keep the plan already out until a compatible one turns up
+        result = search.result(node)
+        self._publish(
+            plan_chain=result.chain.tolist(),
+            plan_path=result.path.tolist(),
+            plan_gli=result.gli,
+            plan_q=result.configuration.tolist(),
+        )
+        self.published = True
+        self.published_compatible = compatible
+
     def _update_search(self) -> Status:
         team = self._publish()
         mine = team.get(self.agent_name, {})
@@ -582,6 +814,8 @@ class Entangle(_TeamLeaf, register=False):
             self.feedback_message = "partner agreed to this plan: following it"
             return Status.RUNNING
         self._refresh_partners(team)
+        if self.get_input("mirror_plans") and len(self.mirrors) < len(self._partners(team)):
+            self.mirrors = self._mirror_maps(team, self.fk(self.search.q_start))
         began = self._wall()
         self.search.step(self.get_input("nodes_per_tick"))
         self.search_seconds += self._wall() - began
@@ -602,12 +836,8 @@ class Entangle(_TeamLeaf, register=False):
                 f"secure with {self.secured_with} after {result.nodes} nodes, GLI {result.gli:.3f}"
             )
             return Status.RUNNING
-        if self.search.plateaued and not self.published:
-            result = self.search.result()
-            self._publish(
-                plan_chain=result.chain.tolist(), plan_path=result.path.tolist(), plan_gli=result.gli
-            )
-            self.published = True
+        if self.search.plateaued and not self.published_compatible:
+            self._publish_plan()
         if self.search.finished:
             result = self.search.result()
             if self.get_input("agents") <= 1 and result.found:
@@ -618,7 +848,7 @@ class Entangle(_TeamLeaf, register=False):
                 f"virtually linked: {result.found})"
             )
         self.feedback_message = (
-            f"searching: {len(self.search.configs)} nodes, best GLI {self.search.glis[self.search.best]:.3f}"
+            f"searching: {self.search.count} nodes, best GLI {self.search.glis[self.search.best]:.3f}"
         )
         return Status.RUNNING
 

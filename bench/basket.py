@@ -133,16 +133,24 @@ def search_episode(seed: int, eigen: dict) -> dict:
             for agent in AGENTS
         ]
         statuses = _tick(entangles, world, clock, 12.0)
-        searches = [leaf.search for leaf in entangles if leaf.search is not None]
-        good = np.concatenate(
-            [np.zeros((0, 5)), *[search.result().good_configurations for search in searches]]
-        )
+        ok = statuses == [Status.SUCCESS, Status.SUCCESS]
+        searches = [leaf.search for leaf in entangles if getattr(leaf, "search", None) is not None]
+        good = [np.zeros((0, 5))]
+        if ok:  # good entangling configurations: linked nodes that pass Alg. 3's preliminary hook with the
+            # partner's agreed plan (and its clearance)
+            for leaf in entangles:
+                linked = np.asarray(leaf.search.linked_nodes, dtype=int)
+                if linked.size:
+                    keep = leaf._preliminary_with_partners(leaf.search.chains[linked])
+                    good.append(leaf.search.configs[linked[keep]])
         return {
             "seed": seed,
-            "ok": statuses == [Status.SUCCESS, Status.SUCCESS],
-            "seconds": [leaf.search_seconds for leaf in entangles if leaf.search is not None],
-            "nodes": [len(search.configs) for search in searches],
-            "good": good,
+            "ok": ok,
+            "seconds": [
+                leaf.search_seconds for leaf in entangles if getattr(leaf, "search", None) is not None
+            ],
+            "nodes": [search.count for search in searches],
+            "good": np.concatenate(good),
         }
 
 

@@ -21,10 +21,12 @@ are also checked against a clearance model: chain segments (with a radius each) 
 optional obstacle points (e.g. the object's point cloud, the seed's "another collision avoidance
 algorithm using K_d2 as a collision model"), densely along every edge.
 
-Eigen-entanglement: :func:`eigen_entanglement` is the PCA of a set of good entangling configurations,
-keeping the fewest components that explain at least 80 % of their variance. Given one, the search moves
-in the affine subspace through the start configuration spanned by those components and the direction to
-their mean (:meth:`EigenEntanglement.subspace_through`).
+Eigen-entanglement: :func:`eigen_entanglement` is the PCA of a set of good entangling configurations
+(centred on their mean), keeping the fewest components that explain at least 80 % of their variance.
+Given one, the search draws its random samples in the principal subspace around the mean (within a few
+standard deviations along each component), so the tree moves in the affine subspace through the start
+spanned by those components and the direction to the mean (:meth:`EigenEntanglement.subspace_through`);
+optionally it falls back to sampling the full space after a number of nodes.
 
 Pure numpy/scipy: no simulator. Units: radians for joints, metres for chains.
 """
@@ -32,12 +34,13 @@ Pure numpy/scipy: no simulator. Units: radians for joints, metres for chains.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from skills.planning.rrt import plan_rrt_connect
 from skills.topology.loop_geometry import loop_vertices
 from skills.topology.scoring import EntanglementWeights, score_candidates
 from skills.topology.writhe import clearance_batch, gli, segment_distances_batch, writhe_matrix_batch
@@ -52,6 +55,8 @@ __all__ = [
 ]
 
 ForwardKinematics = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+#: ``q (K, d) -> chains (K, m, 3)``: forward kinematics of many configurations in one call.
+BatchKinematics = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 
 @dataclass(frozen=True)
@@ -63,12 +68,15 @@ class EigenEntanglement:
         components: (r, d) orthonormal principal directions, largest variance first.
         explained: (r,) fraction of the total variance each component explains.
         variance_kept: The threshold used (fraction, e.g. 0.8).
+        scales: (r,) standard deviation (rad) of the configurations along each component (a search
+            samples within a few of them around the mean).
     """
 
     mean: NDArray[np.float64]
     components: NDArray[np.float64]
     explained: NDArray[np.float64]
     variance_kept: float
+    scales: NDArray[np.float64]
 
     def subspace_through(self, start: ArrayLike) -> NDArray[np.float64]:
         """(d, s) orthonormal basis of the search subspace through ``start``.
@@ -93,6 +101,7 @@ class EigenEntanglement:
             "components": self.components.tolist(),
             "explained": self.explained.tolist(),
             "variance_kept": self.variance_kept,
+            "scales": self.scales.tolist(),
         }
 
     @classmethod
@@ -102,22 +111,24 @@ class EigenEntanglement:
         Raises:
             ValueError: Missing keys or inconsistent shapes.
         """
-        missing = {"mean", "components", "explained"} - set(data)
+        missing = {"mean", "components", "explained", "scales"} - set(data)
         if missing:
             raise ValueError(f"eigen-entanglement data lacks {sorted(missing)}")
         mean = np.asarray(data["mean"], dtype=np.float64)
         components = np.atleast_2d(np.asarray(data["components"], dtype=np.float64))
         explained = np.asarray(data["explained"], dtype=np.float64)
+        scales = np.asarray(data["scales"], dtype=np.float64)
         if (
             mean.ndim != 1
             or components.shape[1] != mean.shape[0]
             or explained.shape != (components.shape[0],)
+            or scales.shape != explained.shape
         ):
             raise ValueError(
                 f"eigen-entanglement shapes disagree: mean {mean.shape}, components {components.shape}, "
-                f"explained {explained.shape}"
+                f"explained {explained.shape}, scales {scales.shape}"
             )
-        return cls(mean, components, explained, float(data.get("variance_kept", 0.8)))
+        return cls(mean, components, explained, float(data.get("variance_kept", 0.8)), scales)
 
 
 def eigen_entanglement(configurations: ArrayLike, variance: float = 0.8) -> EigenEntanglement:
@@ -145,7 +156,8 @@ def eigen_entanglement(configurations: ArrayLike, variance: float = 0.8) -> Eige
     ratios = singular**2 / total
     keep = int(np.searchsorted(np.cumsum(ratios), variance - 1e-12) + 1)
     keep = min(keep, len(ratios))
-    return EigenEntanglement(mean, right[:keep].copy(), ratios[:keep].copy(), float(variance))
+    scales = singular[:keep] / np.sqrt(data.shape[0] - 1)
+    return EigenEntanglement(mean, right[:keep].copy(), ratios[:keep].copy(), float(variance), scales)
 
 
 @dataclass(frozen=True)
@@ -165,6 +177,9 @@ class HookProblem:
         loop_margin: Extra clearance (m) between segments and the loop polyline.
         partner_margin: Clearance (m) between every segment and every partner chain.
         edge_resolution: Largest joint step (rad) between checked configurations along an edge.
+        batch_kinematics: Optional ``q (K, d) -> (K, m, 3)``, the same kinematics for K configurations at
+            once (the search evaluates thousands per second; without it ``forward_kinematics`` is called
+            once per configuration).
     """
 
     forward_kinematics: ForwardKinematics
@@ -177,6 +192,7 @@ class HookProblem:
     loop_margin: float = 0.01
     partner_margin: float = 0.06
     edge_resolution: float = 0.05
+    batch_kinematics: BatchKinematics | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "loop", loop_vertices(self.loop))
@@ -196,6 +212,17 @@ class HookProblem:
             object.__setattr__(self, "obstacle_points", points)
         if self.edge_resolution <= 0 or self.loop_margin < 0 or self.partner_margin < 0:
             raise ValueError("edge_resolution must be > 0 and margins >= 0")
+
+    def chains(self, configurations: ArrayLike) -> NDArray[np.float64]:
+        """(K, m, 3) chains of K configurations (K, d) (rad), batched when ``batch_kinematics`` is given."""
+        points = np.asarray(configurations, dtype=np.float64).reshape(-1, self.joint_limits.shape[0])
+        if self.batch_kinematics is not None:
+            return np.asarray(self.batch_kinematics(points), dtype=np.float64)
+        return np.asarray([self.forward_kinematics(q) for q in points], dtype=np.float64)
+
+    def with_partners(self, partner_chains: Sequence[ArrayLike]) -> HookProblem:
+        """The same problem with other partner chains."""
+        return replace(self, partner_chains=tuple(np.asarray(c, dtype=np.float64) for c in partner_chains))
 
 
 @dataclass(frozen=True)
@@ -234,7 +261,11 @@ class HookSearchResult:
 
 
 class _Checker:
-    """Clearance checks of chains against the loop, obstacle points and partner chains."""
+    """Clearance checks of chains against the loop, obstacle points and partner chains.
+
+    Only the vertex range spanning the segments with a radius is measured, and each test runs on the
+    chains that passed the previous one (loop, then partners, then obstacle points).
+    """
 
     def __init__(self, problem: HookProblem, segments: int) -> None:
         self.problem = problem
@@ -247,30 +278,44 @@ class _Checker:
         if problem.obstacle_points is not None and len(problem.obstacle_points):
             self.tree = cKDTree(problem.obstacle_points)
         self.samples = np.linspace(0.0, 1.0, 9)
+        active = np.flatnonzero(self.active)
+        if active.size:
+            self.first, self.last = int(active.min()), int(active.max()) + 1  # segments [first, last)
+            part = self.active[self.first : self.last]
+            self.loop_needed = np.where(
+                part, self.radii[self.first : self.last] + problem.loop_margin, -np.inf
+            )
+            self.partner_needed = np.where(part, problem.partner_margin, -np.inf)
+            self.part_active = np.flatnonzero(part)
 
     def valid(self, chains: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(K,) True where chains (K, m, 3) keep every clearance."""
         count = chains.shape[0]
         ok = np.ones(count, dtype=bool)
-        problem = self.problem
-        active = np.flatnonzero(self.active)
-        if active.size == 0:
+        if not np.any(self.active) or count == 0:
             return ok
-        to_loop = segment_distances_batch(chains, problem.loop, closed_b=True)[:, active, :].min(axis=2)
-        ok &= np.all(to_loop > self.radii[active] + problem.loop_margin, axis=1)
+        problem = self.problem
+        part = chains[:, self.first : self.last + 1, :]
+        to_loop = segment_distances_batch(part, problem.loop, closed_b=True).min(axis=2)
+        ok &= np.all(to_loop > self.loop_needed, axis=1)
         for partner in problem.partner_chains:
-            to_partner = segment_distances_batch(chains, partner)[:, active, :].min(axis=2)
-            ok &= np.all(to_partner > problem.partner_margin, axis=1)
-        if self.tree is not None and np.any(ok):
-            starts = chains[:, active, :]
-            ends = chains[:, active + 1, :]
+            alive = np.flatnonzero(ok)
+            if alive.size == 0:
+                return ok
+            to_partner = segment_distances_batch(part[alive], partner).min(axis=2)
+            ok[alive] = np.all(to_partner > self.partner_needed, axis=1)
+        alive = np.flatnonzero(ok)
+        if self.tree is not None and alive.size:
+            starts = part[alive][:, self.part_active, :]
+            ends = part[alive][:, self.part_active + 1, :]
             points = (
                 starts[:, :, None, :] + self.samples[None, None, :, None] * (ends - starts)[:, :, None, :]
             )
-            bound = float(self.radii.max()) + 1e-3
+            radii = self.radii[self.first : self.last][self.part_active]
+            bound = float(radii.max()) + 1e-3
             distances, _ = self.tree.query(points.reshape(-1, 3), k=1, distance_upper_bound=bound)
-            distances = distances.reshape(count, active.size, self.samples.size).min(axis=2)
-            ok &= np.all(distances > self.radii[active], axis=1)
+            distances = distances.reshape(alive.size, radii.size, self.samples.size).min(axis=2)
+            ok[alive] = np.all(distances > radii, axis=1)
         return ok
 
 
@@ -287,13 +332,20 @@ def _virtual_linking_batch(chains: NDArray[np.float64], loop: NDArray[np.float64
 class HookSearch:
     """Goal-less best-first entangling search (modified RRT of §IV-B), run in slices.
 
-    Each round picks a parent (with probability ``greedy`` the best-scoring node, penalised a little
-    for every time it was already expanded; otherwise, RRT-style, the node nearest a random sample),
-    proposes ``batch`` children ``step`` rad towards random samples, drops those whose edge from the
-    parent breaks a clearance (checked every ``edge_resolution``), scores the rest with eq. (4) in one
-    batched call and drops capped ones. After each round the round's virtually linked children are given
-    to ``secure`` in order of score (the dynamic goal: the cross-agent secure test); True ends the search.
-    Keep ``secure`` cheap to refuse (e.g. test Alg. 3's preliminary hook distances first).
+    Each round picks ``parents`` parents (each with probability ``greedy`` the next best-scoring node,
+    penalised a little for every time it was already expanded; otherwise, RRT-style, the node nearest
+    a random sample), proposes ``batch`` children per parent ``step`` rad towards random samples, drops
+    those whose end or edge from the parent breaks a clearance (ends first, then the edges of the
+    survivors every ``edge_resolution``), scores the rest with eq. (4) in one batched call and drops
+    capped ones. After each round the round's virtually linked children go to ``secure_filter`` (a
+    cheap batched pre-test, e.g. Alg. 3's preliminary hook distances) and those that pass to ``secure``
+    in order of score (the dynamic goal: the cross-agent secure test); True ends the search.
+
+    With a ``subspace`` (eigen-entanglement, §IV-C) every node lies in the affine subspace through the
+    start spanned by the principal components and the direction to their mean: half the random samples
+    are uniform ones projected onto it, half lie near the good configurations (``mean + sum_i c_i v_i``,
+    ``|c_i| <=`` ``spread`` standard deviations of the data along ``v_i``, projected). With ``subspace_fallback`` the
+    search also samples the full space (half the samples) once that many nodes have not secured the loop.
 
     :meth:`step` runs a bounded number of nodes (a behaviour-tree leaf calls it once per tick);
     :func:`hook_search` runs to the end.
@@ -303,11 +355,15 @@ class HookSearch:
         start: (d,) start configuration (rad); must itself satisfy the clearances and the |T| cap.
         rng: Random generator (the only randomness source).
         secure: Secure test on a chain (m, 3); ``None``: single-agent search (ends on plateau).
-        subspace: Search in the eigen-entanglement subspace through ``start`` instead of the full space.
+        secure_filter: Optional batched necessary condition of ``secure``: chains (K, m, 3) -> (K,) bool.
+        subspace: Sample in the eigen-entanglement subspace (see above) instead of the full space.
+        subspace_fallback: Nodes after which a subspace search samples the full space too; ``None``: never.
+        spread: Sampling half-width along each principal component, in standard deviations.
         max_nodes: Node budget.
-        batch: Children proposed per round.
+        batch: Children proposed per parent.
+        parents: Parents expanded per round.
         step: Joint-space step length (rad, Euclidean).
-        greedy: Probability of expanding the best node.
+        greedy: Probability of expanding a best node.
         plateau_nodes: Nodes without GLI growth (while the best node is virtually linked) that count as a
             plateau.
         plateau_tolerance: GLI growth that counts as growth.
@@ -317,6 +373,10 @@ class HookSearch:
         path_check: Called with the chains swept along the path to a node that passed ``secure``
             ((s, m, 3), every ``edge_resolution``); False refuses the node (e.g. its path passes too close
             to a partner's new chain: edges were checked against the partners known when they grew).
+        path_repair: When a secure node's tree path fails ``path_check``, plan a fresh path from the start
+            to it with RRT-Connect under the current clearances (partners' latest chains included) for up
+            to this many seconds (0: never); ``max_repairs`` such attempts per search.
+        max_repairs: See ``path_repair``.
 
     Raises:
         ValueError: Bad arguments, or a start configuration that breaks the clearances or the cap.
@@ -329,15 +389,21 @@ class HookSearch:
         rng: np.random.Generator,
         *,
         secure: Callable[[NDArray[np.float64]], bool] | None = None,
+        secure_filter: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
         subspace: EigenEntanglement | None = None,
+        subspace_fallback: int | None = None,
+        spread: float = 2.5,
         max_nodes: int = 1500,
         batch: int = 8,
+        parents: int = 1,
         step: float = 0.15,
         greedy: float = 0.7,
         plateau_nodes: int = 150,
         plateau_tolerance: float = 0.01,
         stop_on_plateau: bool = True,
         path_check: Callable[[NDArray[np.float64]], bool] | None = None,
+        path_repair: float = 0.0,
+        max_repairs: int = 20,
     ) -> None:
         limits = problem.joint_limits
         dims = limits.shape[0]
@@ -346,18 +412,34 @@ class HookSearch:
             raise ValueError(f"start must have shape ({dims},), got {q_start.shape}")
         if np.any(q_start < limits[:, 0] - 1e-9) or np.any(q_start > limits[:, 1] + 1e-9):
             raise ValueError(f"start {q_start.tolist()} is outside the joint limits")
-        if max_nodes < 2 or batch < 1 or step <= 0 or not (0.0 <= greedy <= 1.0) or plateau_nodes < 1:
+        if (
+            max_nodes < 2
+            or batch < 1
+            or parents < 1
+            or step <= 0
+            or not (0.0 <= greedy <= 1.0)
+            or plateau_nodes < 1
+            or spread <= 0
+        ):
             raise ValueError(
-                "need max_nodes >= 2, batch >= 1, step > 0, 0 <= greedy <= 1, plateau_nodes >= 1"
+                "need max_nodes >= 2, batch >= 1, parents >= 1, step > 0, 0 <= greedy <= 1, "
+                "plateau_nodes >= 1, spread > 0"
             )
+        if subspace is not None and subspace.mean.shape != (dims,):
+            raise ValueError(f"subspace is for {subspace.mean.shape[0]} joints, the problem has {dims}")
         self.problem, self.rng, self.secure_test = problem, rng, secure
-        self.max_nodes, self.batch, self.step_length, self.greedy = max_nodes, batch, step, greedy
+        self.secure_filter = secure_filter
+        self.max_nodes, self.batch, self.parents_per_round = max_nodes, batch, parents
+        self.step_length, self.greedy = step, greedy
         self.plateau_nodes, self.plateau_tolerance = plateau_nodes, plateau_tolerance
         self.stop_on_plateau = stop_on_plateau
         self.path_check = path_check
+        self.path_repair, self.max_repairs = float(path_repair), int(max_repairs)
+        self._repaired: dict[int, NDArray[np.float64]] = {}
+        self._attractor: tuple[NDArray[np.float64], float, float] | None = None
         self.fk = problem.forward_kinematics
         self.dims = dims
-        start_chain = np.asarray(self.fk(q_start), dtype=np.float64)
+        start_chain = problem.chains(q_start[None])[0]
         if start_chain.ndim != 2 or start_chain.shape[1] != 3 or start_chain.shape[0] < 3:
             raise ValueError(f"forward_kinematics must return (m >= 3, 3) chains, got {start_chain.shape}")
         self.checker = _Checker(problem, start_chain.shape[0] - 1)
@@ -365,56 +447,120 @@ class HookSearch:
             raise ValueError(
                 "the start configuration already breaks a clearance (too close to the loop/object)"
             )
+        self.subspace = subspace
+        self.subspace_fallback = subspace_fallback
+        self.spread = spread
         self.basis = None if subspace is None else subspace.subspace_through(q_start)
         first = self._score(start_chain[None])
         if first.capped[0]:
             raise ValueError("the start configuration exceeds the |T| cap")
         self.q_start = q_start
-        self.configs = [q_start]
-        self.chains = [start_chain]
-        self.scores = [float(first.scores[0])]
-        self.glis = [float(first.gli[0])]
-        self.parents = [-1]
-        self.expansions = [0]
+        capacity = max_nodes + parents * batch + 1
+        self._configs = np.empty((capacity, dims))
+        self._chains = np.empty((capacity, *start_chain.shape))
+        self._scores = np.empty(capacity)
+        self._glis = np.empty(capacity)
+        self._parents = np.empty(capacity, dtype=int)
+        self._expansions = np.zeros(capacity, dtype=int)
+        self._alive = np.ones(capacity, dtype=bool)
+        self.count = 0
+        self._append(q_start[None], start_chain[None], first.scores[:1], first.gli[:1], np.array([-1]))
         self.best = 0
-        self.best_history = [self.glis[0]]
+        self.best_history = [float(self._glis[0])]
         self.good: list[NDArray[np.float64]] = []
+        self.linked_nodes: list[int] = []
+        #: How candidates for the dynamic goal fared: offered, passed the filter, secure, path clear.
+        self.goal_stats = {"offered": 0, "filtered": 0, "secure": 0, "path": 0, "repairs": 0, "repaired": 0}
         self.evaluated = 1
         self.found_secure = False
         self.last_growth_node = 0
         self.best_linked = abs(_virtual_linking(start_chain, problem.loop)) > 0.5
         self.reason = ""
-        reach = max(float(np.max(limits[:, 1] - limits[:, 0])), step)
-        self.span = 3.0 * reach
+
+    # Tree storage: preallocated arrays, the first ``count`` rows are the nodes (views below).
+    @property
+    def configs(self) -> NDArray[np.float64]:
+        """(n, d) node configurations (rad)."""
+        return self._configs[: self.count]
+
+    @property
+    def chains(self) -> NDArray[np.float64]:
+        """(n, m, 3) node chains (m)."""
+        return self._chains[: self.count]
+
+    @property
+    def scores(self) -> NDArray[np.float64]:
+        """(n,) eq. (4) scores (``-inf``: no longer valid after a partner change)."""
+        return self._scores[: self.count]
+
+    @property
+    def glis(self) -> NDArray[np.float64]:
+        """(n,) GLI of each node's chain with the loop."""
+        return self._glis[: self.count]
+
+    @property
+    def parents(self) -> NDArray[np.int_]:
+        """(n,) parent index of each node (-1 for the start)."""
+        return self._parents[: self.count]
+
+    def _append(self, configs, chains, scores, glis, parents) -> NDArray[np.int_]:
+        added = np.arange(self.count, self.count + len(configs))
+        if added.size and added[-1] >= self._configs.shape[0]:
+            grow = max(added.size, self._configs.shape[0])
+            self._configs = np.concatenate([self._configs, np.empty((grow, *self._configs.shape[1:]))])
+            self._chains = np.concatenate([self._chains, np.empty((grow, *self._chains.shape[1:]))])
+            self._scores = np.concatenate([self._scores, np.empty(grow)])
+            self._glis = np.concatenate([self._glis, np.empty(grow)])
+            self._parents = np.concatenate([self._parents, np.empty(grow, dtype=int)])
+            self._expansions = np.concatenate([self._expansions, np.zeros(grow, dtype=int)])
+            self._alive = np.concatenate([self._alive, np.ones(grow, dtype=bool)])
+        self._configs[added] = configs
+        self._chains[added] = chains
+        self._scores[added] = scores
+        self._glis[added] = glis
+        self._parents[added] = parents
+        self._expansions[added] = 0
+        self._alive[added] = True
+        self.count += added.size
+        return added
 
     def set_partner_chains(self, partner_chains: Sequence[ArrayLike]) -> None:
-        """Replace the partners' chains (e.g. by their published plans) and re-score every node.
+        """Replace the partners' chains (e.g. by their published plans), re-score and re-check the tree.
 
         Nodes that now break the partner clearance or the |T| cap get score ``-inf`` (they stay in the tree
-        as stepping stones but are never the best); the best node is chosen again.
+        as stepping stones but are never the best). Nodes whose edge from their parent now breaks a
+        clearance are cut off with their whole subtree (score ``-inf``, never expanded or offered to the
+        goal test again): the arm could not follow the tree to them. The best node is chosen again.
         """
-        problem = HookProblem(
-            forward_kinematics=self.problem.forward_kinematics,
-            loop=self.problem.loop,
-            joint_limits=self.problem.joint_limits,
-            partner_chains=[np.asarray(c, dtype=np.float64) for c in partner_chains],
-            weights=self.problem.weights,
-            segment_radii=self.problem.segment_radii,
-            obstacle_points=self.problem.obstacle_points,
-            loop_margin=self.problem.loop_margin,
-            partner_margin=self.problem.partner_margin,
-            edge_resolution=self.problem.edge_resolution,
-        )
+        problem = self.problem.with_partners(partner_chains)
         self.problem = problem
         self.checker = _Checker(problem, self.chains[0].shape[0] - 1)
-        chains = np.asarray(self.chains)
+        chains = self.chains
         result = self._score(chains)
         valid = self.checker.valid(chains)
-        self.scores = np.where(valid, result.scores, -np.inf).tolist()
-        self.scores[0] = float(result.scores[0])  # the start stays expandable
+        # Edges (parent -> node), checked at the search's piece resolution.
+        pieces = max(1, int(np.ceil(self.step_length / problem.edge_resolution)))
+        children = np.arange(1, self.count)
+        edge_ok = np.ones(self.count, dtype=bool)
+        if children.size and pieces > 1:
+            parents = self._parents[children]
+            fractions = np.arange(1, pieces) / pieces
+            origins, ends = self._configs[parents], self._configs[children]
+            along = origins[:, None, :] + fractions[None, :, None] * (ends - origins)[:, None, :]
+            edge_ok[children] = (
+                self.checker.valid(problem.chains(along.reshape(-1, self.dims)))
+                .reshape(children.size, pieces - 1)
+                .all(axis=1)
+            )
+        edge_ok[children] &= valid[children]
+        alive = self._alive[: self.count]
+        for node in children:  # parents precede their children
+            alive[node] = alive[node] and edge_ok[node] and alive[self._parents[node]]
+        self._scores[: self.count] = np.where(valid & alive, result.scores, -np.inf)
+        self._scores[0] = float(result.scores[0])  # the start stays expandable
         self.best = int(np.argmax(self.scores))
         self.best_linked = abs(_virtual_linking(self.chains[self.best], problem.loop)) > 0.5
-        self.last_growth_node = len(self.configs)
+        self.last_growth_node = self.count
 
     def check_tree(self) -> bool:
         """Give ``secure`` every virtually linked node already in the tree (best score first).
@@ -424,51 +570,180 @@ class HookSearch:
         """
         if self.secure_test is None or self.found_secure:
             return self.found_secure
-        chains = np.asarray(self.chains)
-        linked = np.flatnonzero(
-            (np.abs(_virtual_linking_batch(chains, self.problem.loop)) > 0.5) & np.isfinite(self.scores)
-        )
-        for node in linked[np.argsort(-np.asarray(self.scores)[linked], kind="stable")]:
-            if self.secure_test(self.chains[int(node)]) and self._path_ok(int(node)):
-                self.best, self.best_linked, self.found_secure = int(node), True, True
-                self.reason = "secure"
-                break
+        linked = np.asarray(self.linked_nodes, dtype=int)
+        if linked.size:
+            linked = linked[np.isfinite(self.scores[linked]) & self._alive[linked]]
+        node = self._first_secure(linked)
+        if node is not None:
+            self.best, self.best_linked, self.found_secure = node, True, True
+            self.reason = "secure"
         return self.found_secure
 
+    def _first_secure(self, nodes: NDArray[np.int_]) -> int | None:
+        """The best-scoring of ``nodes`` that passes the filter, ``secure`` and ``path_check``."""
+        if self.secure_test is None or nodes.size == 0:
+            return None
+        stats = self.goal_stats
+        stats["offered"] += int(nodes.size)
+        if self.secure_filter is not None:
+            nodes = nodes[np.asarray(self.secure_filter(self.chains[nodes]), dtype=bool)]
+        stats["filtered"] += int(nodes.size)
+        scores = self.scores[nodes]
+        for node in nodes[np.argsort(-scores, kind="stable")]:
+            if self.secure_test(self.chains[int(node)]):
+                stats["secure"] += 1
+                if self._path_ok(int(node)):
+                    stats["path"] += 1
+                    return int(node)
+                if self.path_repair > 0 and stats["repairs"] < self.max_repairs and self._repair(int(node)):
+                    return int(node)
+        return None
+
+    def _plan_from_start(self, goal: NDArray[np.float64], seconds: float) -> NDArray[np.float64] | None:
+        """RRT-Connect from the start to ``goal`` under the current clearances, shortcut; None if not found."""
+        problem, checker = self.problem, self.checker
+
+        def free_batch(configurations: NDArray[np.float64]) -> NDArray[np.bool_]:
+            return checker.valid(problem.chains(configurations))
+
+        planned = plan_rrt_connect(
+            self.q_start,
+            goal,
+            lambda q: bool(free_batch(np.asarray(q)[None])[0]),
+            problem.joint_limits[:, 0],
+            problem.joint_limits[:, 1],
+            self.rng,
+            is_free_batch=free_batch,
+            step=0.5,
+            resolution=problem.edge_resolution,
+            max_iterations=2000,
+            time_limit=seconds,
+        )
+        if not planned.success:
+            return None
+        return _shortcut(np.asarray(planned.path), problem, checker)
+
+    def connect(self, goal: ArrayLike, seconds: float = 0.2) -> bool:
+        """Try to grow a branch from the start to ``goal`` (e.g. a hint from a partner's plan).
+
+        RRT-Connect under the current clearances; the path is added to the tree as a chain of nodes
+        ``step`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
+        dynamic goal like the nodes of a round. Returns whether the branch was added.
+        """
+        target = np.asarray(goal, dtype=np.float64)
+        limits = self.problem.joint_limits
+        if target.shape != (self.dims,) or np.any(target < limits[:, 0]) or np.any(target > limits[:, 1]):
+            raise ValueError(f"goal must be a ({self.dims},) configuration inside the joint limits")
+        if self.found_secure or not self.checker.valid(self.problem.chains(target[None]))[0]:
+            return False
+        path = self._plan_from_start(target, seconds)
+        if path is None:
+            return False
+        points = _densify(path, self.step_length)[1:]
+        chains = self.problem.chains(points)
+        result = self._score(chains)
+        if np.any(result.capped):
+            return False
+        linking = np.abs(_virtual_linking_batch(chains, self.problem.loop)) > 0.5
+        parents = np.concatenate([[0], self.count + np.arange(points.shape[0] - 1)])
+        added = self._append(points, chains, result.scores, result.gli, parents)
+        linked_new = added[linking]
+        self.good.extend(self._configs[linked_new])
+        self.linked_nodes.extend(int(n) for n in linked_new)
+        for node, linked in zip(added, linking, strict=True):
+            if self._scores[node] > self._scores[self.best]:
+                self.best, self.best_linked = int(node), bool(linked)
+            self.best_history.append(float(self._glis[self.best]))
+        found = self._first_secure(linked_new[::-1])
+        if found is not None:
+            self.best, self.best_linked, self.found_secure = found, True, True
+            self.reason = "secure"
+        return True
+
+    def _repair(self, node: int) -> bool:
+        """A fresh path from the start to ``node`` (see ``path_repair``); kept when ``path_check`` passes."""
+        self.goal_stats["repairs"] += 1
+        path = self._plan_from_start(self._configs[node], self.path_repair)
+        if path is None or (self.path_check is not None and not self.path_check(self.sweep(path))):
+            return False
+        self._repaired[node] = path
+        self.goal_stats["repaired"] += 1
+        return True
+
     def _path_ok(self, node: int) -> bool:
+        """``path_check`` on the tree path to ``node``."""
         if self.path_check is None:
             return True
+        return bool(self.path_check(self.sweep(self.configs_to(node))))
+
+    def configs_to(self, node: int) -> NDArray[np.float64]:
+        """(p, d) tree path from the start to ``node``."""
         indices = []
         current = int(node)
         while current != -1:
             indices.append(current)
-            current = self.parents[current]
-        return bool(self.path_check(self.sweep([self.configs[i] for i in reversed(indices)])))
+            current = int(self._parents[current])
+        return self._configs[indices[::-1]].copy()
 
     def sweep(self, path: ArrayLike, resolution: float | None = None) -> NDArray[np.float64]:
         """(s, m, 3) chains along a joint path, every ``resolution`` rad (default: the edge resolution)."""
         step = self.problem.edge_resolution if resolution is None else float(resolution)
-        points = np.asarray(path, dtype=np.float64)
-        chains = [self.fk(points[0])]
-        for a, b in zip(points[:-1], points[1:], strict=True):
-            pieces = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
-            chains.extend(self.fk(a + t * (b - a)) for t in np.arange(1, pieces + 1) / pieces)
-        return np.asarray(chains)
+        return self.problem.chains(_densify(np.asarray(path, dtype=np.float64), step))
 
     def _score(self, chains: NDArray[np.float64]):
         return score_candidates(chains, self.problem.loop, self.problem.partner_chains, self.problem.weights)
 
+    def attract(self, configuration: ArrayLike | None, fraction: float = 0.3, sigma: float = 0.15) -> None:
+        """Draw ``fraction`` of the random samples near ``configuration`` (normal, ``sigma`` rad; inside the
+        search's subspace when it has one); ``None`` stops it.
+
+        The expansion order only: the search stays goal-less (it still ends on ``secure``). A partner's
+        published plan, mapped to this agent, is such a hint.
+        """
+        if configuration is None:
+            self._attractor = None
+            return
+        point = np.asarray(configuration, dtype=np.float64)
+        if point.shape != (self.dims,) or not (0.0 < fraction <= 1.0) or sigma <= 0:
+            raise ValueError("attract needs a (d,) configuration, 0 < fraction <= 1 and sigma > 0")
+        self._attractor = (point, float(fraction), float(sigma))
+
     def _sample(self, count: int) -> NDArray[np.float64]:
+        samples = self._sample_space(count)
+        if self._attractor is not None:
+            point, fraction, sigma = self._attractor
+            near = point + self.rng.normal(scale=sigma, size=(count, self.dims))
+            if self.basis is not None:
+                near = self.q_start + (near - self.q_start) @ self.basis @ self.basis.T
+            chosen = self.rng.random(count) < fraction
+            samples[chosen] = near[chosen]
+        return samples
+
+    def _sample_space(self, count: int) -> NDArray[np.float64]:
         limits = self.problem.joint_limits
-        if self.basis is None:
-            return self.rng.uniform(limits[:, 0], limits[:, 1], size=(count, self.dims))
-        coefficients = self.rng.uniform(-self.span, self.span, size=(count, self.basis.shape[1]))
-        return self.q_start + coefficients @ self.basis.T
+        full = self.rng.uniform(limits[:, 0], limits[:, 1], size=(count, self.dims))
+        if self.subspace is None or self.basis is None:
+            return full
+        # Half the samples: uniform ones projected onto the subspace through the start (explores it); the
+        # other half near the good configurations (mean +- spread standard deviations per component).
+        eigen = self.subspace
+        projected = self.q_start + (full - self.q_start) @ self.basis @ self.basis.T
+        half_width = self.spread * eigen.scales
+        coefficients = self.rng.uniform(-half_width, half_width, size=(count, half_width.size))
+        focused = (
+            self.q_start
+            + (eigen.mean + coefficients @ eigen.components - self.q_start) @ self.basis @ self.basis.T
+        )
+        samples = np.where((self.rng.random(count) < 0.5)[:, None], focused, projected)
+        if self.subspace_fallback is not None and self.count >= self.subspace_fallback:
+            use_full = self.rng.random(count) < 0.5
+            samples[use_full] = full[use_full]
+        return samples
 
     @property
     def plateaued(self) -> bool:
         """The best node is virtually linked and its GLI stopped growing for ``plateau_nodes`` nodes."""
-        return bool(self.best_linked and len(self.configs) - self.last_growth_node >= self.plateau_nodes)
+        return bool(self.best_linked and self.count - self.last_growth_node >= self.plateau_nodes)
 
     @property
     def finished(self) -> bool:
@@ -477,102 +752,130 @@ class HookSearch:
 
     def step(self, max_new_nodes: int) -> bool:
         """Grow the tree by up to about ``max_new_nodes`` nodes; return :attr:`finished`."""
-        target_count = min(self.max_nodes, len(self.configs) + max(1, int(max_new_nodes)))
-        problem, limits = self.problem, self.problem.joint_limits
+        target_count = min(self.max_nodes, self.count + max(1, int(max_new_nodes)))
         attempts = 0
-        while not self.reason and len(self.configs) < target_count and attempts < 50 * max(1, max_new_nodes):
+        while not self.reason and self.count < target_count and attempts < 50 * max(1, max_new_nodes):
             attempts += 1
             self._round()
             if self.found_secure:
                 self.reason = "secure"
             elif self.stop_on_plateau and self.plateaued:
                 self.reason = "plateau"
-            elif len(self.configs) >= self.max_nodes:
+            elif self.count >= self.max_nodes:
                 self.reason = "budget"
-        del problem, limits
         return self.finished
+
+    def _pick_parents(self) -> NDArray[np.int_]:
+        configs_array = self.configs
+        penalised = self.scores - 0.002 * self._expansions[: self.count]
+        chosen: list[int] = []
+        ranked: NDArray[np.int_] | None = None
+        greedy_rank = 0
+        for _ in range(min(self.parents_per_round, self.count)):
+            if self.rng.random() < self.greedy:
+                if ranked is None:
+                    top = min(self.parents_per_round, self.count)
+                    ranked = (
+                        np.argpartition(-penalised, top - 1)[:top]
+                        if top < self.count
+                        else np.arange(self.count)
+                    )
+                    ranked = ranked[np.argsort(-penalised[ranked], kind="stable")]
+                while greedy_rank < ranked.size and int(ranked[greedy_rank]) in chosen:
+                    greedy_rank += 1
+                if greedy_rank < ranked.size and np.isfinite(penalised[ranked[greedy_rank]]):
+                    chosen.append(int(ranked[greedy_rank]))
+                    continue
+            target = self._sample(1)[0]
+            offsets = configs_array - target
+            distances = np.einsum("nd,nd->n", offsets, offsets)
+            distances[~self._alive[: self.count]] = np.inf
+            nearest = int(np.argmin(distances))
+            if nearest not in chosen:
+                chosen.append(nearest)
+        return np.asarray(chosen, dtype=int)
 
     def _round(self) -> None:
         problem, limits, dims = self.problem, self.problem.joint_limits, self.dims
-        configs_array = np.asarray(self.configs)
-        if self.rng.random() < self.greedy:
-            penalised = np.asarray(self.scores) - 0.002 * np.asarray(self.expansions)
-            parent = int(np.argmax(penalised))
-        else:
-            target = self._sample(1)[0]
-            parent = int(np.argmin(np.linalg.norm(configs_array - target, axis=1)))
-        self.expansions[parent] += 1
-        q_parent = configs_array[parent]
-        direction = self._sample(self.batch) - q_parent
+        parent_ids = self._pick_parents()
+        self._expansions[parent_ids] += 1
+        q_parents = self._configs[parent_ids]
+        owner = np.repeat(np.arange(parent_ids.size), self.batch)
+        origins = q_parents[owner]
+        direction = self._sample(owner.size) - origins
         norms = np.linalg.norm(direction, axis=1, keepdims=True)
         norms[norms < 1e-12] = 1.0
-        children = q_parent + self.step_length * direction / norms
+        children = origins + self.step_length * direction / norms
         inside = np.all((children >= limits[:, 0]) & (children <= limits[:, 1]), axis=1)
-        children = children[inside]
+        children, origins, owner = children[inside], origins[inside], owner[inside]
         if children.shape[0] == 0:
             return
+        # Ends first (most rejections happen there), then the edges of the surviving children.
+        child_chains = problem.chains(children)
+        self.evaluated += children.shape[0]
+        keep = self.checker.valid(child_chains)
         pieces = max(1, int(np.ceil(self.step_length / problem.edge_resolution)))
-        fractions = np.arange(1, pieces + 1) / pieces
-        along = q_parent + fractions[None, :, None] * (children - q_parent)[:, None, :]
-        along_chains = np.asarray([self.fk(q) for q in along.reshape(-1, dims)])
-        self.evaluated += along_chains.shape[0]
-        edge_ok = self.checker.valid(along_chains).reshape(children.shape[0], pieces).all(axis=1)
-        if not np.any(edge_ok):
+        if pieces > 1 and np.any(keep):
+            alive = np.flatnonzero(keep)
+            fractions = np.arange(1, pieces) / pieces
+            along = (
+                origins[alive, None, :]
+                + fractions[None, :, None] * (children[alive] - origins[alive])[:, None, :]
+            )
+            along_chains = problem.chains(along.reshape(-1, dims))
+            self.evaluated += along_chains.shape[0]
+            keep[alive] = self.checker.valid(along_chains).reshape(alive.size, pieces - 1).all(axis=1)
+        if not np.any(keep):
             return
-        child_chains = along_chains.reshape(children.shape[0], pieces, -1, 3)[:, -1][edge_ok]
-        children = children[edge_ok]
+        children, child_chains, owner = children[keep], child_chains[keep], owner[keep]
         result = self._score(child_chains)
-        linking = np.abs(_virtual_linking_batch(child_chains, problem.loop)) > 0.5
-        linked_nodes: list[int] = []
+        uncapped = np.flatnonzero(~result.capped)
+        if uncapped.size == 0:
+            return
+        linking = np.abs(_virtual_linking_batch(child_chains[uncapped], problem.loop)) > 0.5
+        added = self._append(
+            children[uncapped],
+            child_chains[uncapped],
+            result.scores[uncapped],
+            result.gli[uncapped],
+            parent_ids[owner[uncapped]],
+        )
+        linked_new = added[linking]
+        self.good.extend(self._configs[linked_new])
+        self.linked_nodes.extend(int(n) for n in linked_new)
         sign = problem.weights.target_sign
-        for index in np.flatnonzero(~result.capped):
-            self.configs.append(children[index])
-            self.chains.append(child_chains[index])
-            self.scores.append(float(result.scores[index]))
-            self.glis.append(float(result.gli[index]))
-            self.parents.append(parent)
-            self.expansions.append(0)
-            node = len(self.configs) - 1
-            linked = bool(linking[index])
-            if linked:
-                self.good.append(children[index])
-                linked_nodes.append(node)
-            if self.scores[node] > self.scores[self.best]:
-                if sign * (self.glis[node] - self.glis[self.best]) > self.plateau_tolerance:
-                    self.last_growth_node = node
-                self.best = node
-                self.best_linked = linked
-            self.best_history.append(self.glis[self.best])
+        for node, linked in zip(added, linking, strict=True):
+            if self._scores[node] > self._scores[self.best]:
+                if sign * (self._glis[node] - self._glis[self.best]) > self.plateau_tolerance:
+                    self.last_growth_node = int(node)
+                self.best = int(node)
+                self.best_linked = bool(linked)
+            self.best_history.append(float(self._glis[self.best]))
         # The dynamic goal: a virtually linked node of this round (best score first) that secures the loop
         # with the partners ends the search.
-        if linked_nodes and self.secure_test is not None:
-            for node in sorted(linked_nodes, key=lambda n: -self.scores[n]):
-                if self.secure_test(self.chains[node]) and self._path_ok(node):
-                    self.best, self.best_linked, self.found_secure = node, True, True
-                    break
+        found = self._first_secure(linked_new)
+        if found is not None:
+            self.best, self.best_linked, self.found_secure = found, True, True
 
     def result(self, node: int | None = None) -> HookSearchResult:
         """The path to the best node (or ``node``), shortcut with every edge re-checked."""
         chosen = self.best if node is None else int(node)
-        indices = []
-        current = chosen
-        while current != -1:
-            indices.append(current)
-            current = self.parents[current]
-        path = np.asarray([self.configs[i] for i in reversed(indices)])
-        path = _shortcut(path, self.fk, self.checker, self.problem.edge_resolution)
+        path = self._repaired.get(chosen)
+        if path is None:
+            path = _shortcut(self.configs_to(chosen), self.problem, self.checker)
         chain = self.chains[chosen]
+        linking = _virtual_linking(chain, self.problem.loop)
         return HookSearchResult(
             path=path,
-            configuration=self.configs[chosen].copy(),
+            configuration=self._configs[chosen].copy(),
             chain=chain.copy(),
-            score=self.scores[chosen],
-            gli=self.glis[chosen],
-            virtual_linking=_virtual_linking(chain, self.problem.loop),
-            found=bool(abs(_virtual_linking(chain, self.problem.loop)) > 0.5),
+            score=float(self._scores[chosen]),
+            gli=float(self._glis[chosen]),
+            virtual_linking=linking,
+            found=bool(abs(linking) > 0.5),
             secure=bool(self.found_secure and chosen == self.best),
             reason=self.reason or "running",
-            nodes=len(self.configs),
+            nodes=self.count,
             evaluated=self.evaluated,
             gli_history=np.asarray(self.best_history),
             good_configurations=np.asarray(self.good).reshape(-1, self.dims),
@@ -599,22 +902,24 @@ def hook_search(
     return search.result()
 
 
+def _densify(path: NDArray[np.float64], resolution: float) -> NDArray[np.float64]:
+    """Configurations along a joint path, consecutive ones at most ``resolution`` rad apart (max norm)."""
+    points = [path[:1]]
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        pieces = max(1, int(np.ceil(np.max(np.abs(b - a)) / resolution)))
+        fractions = np.arange(1, pieces + 1) / pieces
+        points.append(a + fractions[:, None] * (b - a))
+    return np.concatenate(points)
+
+
 def _edge_valid(
-    a: NDArray[np.float64],
-    b: NDArray[np.float64],
-    fk: ForwardKinematics,
-    checker: _Checker,
-    resolution: float,
+    a: NDArray[np.float64], b: NDArray[np.float64], problem: HookProblem, checker: _Checker
 ) -> bool:
-    pieces = max(1, int(np.ceil(np.max(np.abs(b - a)) / resolution)))
-    fractions = np.arange(1, pieces + 1) / pieces
-    chains = np.asarray([fk(a + t * (b - a)) for t in fractions])
-    return bool(checker.valid(chains).all())
+    along = _densify(np.stack([a, b]), problem.edge_resolution)[1:]
+    return bool(checker.valid(problem.chains(along)).all())
 
 
-def _shortcut(
-    path: NDArray[np.float64], fk: ForwardKinematics, checker: _Checker, resolution: float
-) -> NDArray[np.float64]:
+def _shortcut(path: NDArray[np.float64], problem: HookProblem, checker: _Checker) -> NDArray[np.float64]:
     """Greedy shortcut: from each kept waypoint jump to the farthest later one reachable by a valid edge."""
     if path.shape[0] <= 2:
         return path
@@ -622,9 +927,7 @@ def _shortcut(
     while kept[-1] != path.shape[0] - 1:
         current = kept[-1]
         for candidate in range(path.shape[0] - 1, current, -1):
-            if candidate == current + 1 or _edge_valid(
-                path[current], path[candidate], fk, checker, resolution
-            ):
+            if candidate == current + 1 or _edge_valid(path[current], path[candidate], problem, checker):
                 kept.append(candidate)
                 break
     return path[kept]

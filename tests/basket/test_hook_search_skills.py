@@ -8,7 +8,7 @@ import pytest
 from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
 from skills.topology.hook_search import EigenEntanglement, HookProblem, eigen_entanglement, hook_search
 from skills.topology.scoring import EntanglementWeights
-from skills.topology.writhe import gli, segment_distances
+from skills.topology.writhe import gli, segment_distances, segment_distances_batch
 
 RING_CENTRE = np.array([0.25, 0.0, 0.0])
 
@@ -91,12 +91,68 @@ def test_start_inside_the_clearance_or_outside_the_limits_is_refused():
         hook_search(problem(), np.array([3.0, 0.0, 0.0]), np.random.default_rng(0))
 
 
+def test_a_new_partner_chain_cuts_off_the_branches_that_pass_too_close_to_it():
+    from skills.topology.hook_search import HookSearch, _densify
+
+    search = HookSearch(problem(partner_margin=0.05), START, np.random.default_rng(8), max_nodes=1500)
+    search.step(1500)
+    # A partner's arm now stands upright beside the ring, on the side the start is not (the start, fixed,
+    # stays clear of it), where many branches pass.
+    partner = np.array([[0.25, -0.1, -0.1], [0.25, -0.1, 0.1]])
+    assert segment_distances_batch(planar_arm(START)[None], partner).min() > 0.05
+    search.set_partner_chains([partner])
+    alive = np.flatnonzero(search._alive[: search.count])
+    assert 0 < alive.size < search.count  # something was cut, not everything
+    for node in alive[:: max(1, alive.size // 60)]:  # the path to every surviving node keeps the margin
+        chains = np.array([planar_arm(q) for q in _densify(search.configs_to(node), 0.05)])
+        assert segment_distances_batch(chains, partner).min() > 0.05 - 1e-9
+    for node in np.flatnonzero(~search._alive[: search.count]):
+        assert search.scores[node] == -np.inf  # cut nodes are never the best again
+
+
+def test_connect_grows_a_scored_branch_to_a_reachable_goal_and_the_goal_test_sees_it():
+    from skills.topology.hook_search import HookSearch
+
+    reference = hook_search(problem(), START, np.random.default_rng(3), max_nodes=3000)
+    assert reference.found
+    goal = reference.configuration
+
+    def secure(chain: np.ndarray) -> bool:
+        return abs(_closed_linking(chain)) > 0.5
+
+    search = HookSearch(problem(), START, np.random.default_rng(9), secure=secure, max_nodes=3000)
+    assert search.connect(goal, seconds=2.0)
+    assert search.found_secure and search.reason == "secure"  # the branch reaches through the ring
+    result = search.result()
+    assert abs(_closed_linking(result.chain)) > 0.5
+    for a, b in zip(result.path[:-1], result.path[1:], strict=True):
+        for t in np.linspace(0.0, 1.0, 30):
+            assert segment_distances(planar_arm(a + t * (b - a)), ring(), closed_b=True).min() > 0.01
+    with pytest.raises(ValueError, match="joint limits"):
+        search.connect(np.array([9.0, 0.0, 0.0]))
+
+
+def test_attract_draws_samples_near_the_hint():
+    from skills.topology.hook_search import HookSearch
+
+    search = HookSearch(problem(), START, np.random.default_rng(10))
+    hint = np.array([0.3, -1.0, 0.5])
+    search.attract(hint, fraction=0.5, sigma=0.05)
+    samples = search._sample(4000)
+    near = np.linalg.norm(samples - hint, axis=1) < 0.3
+    assert 0.4 < near.mean() < 0.6
+    search.attract(None)
+    assert np.mean(np.linalg.norm(search._sample(4000) - hint, axis=1) < 0.3) < 0.05
+
+
 def test_eigen_entanglement_keeps_the_components_that_explain_eighty_percent():
     rng = np.random.default_rng(0)
     plane = np.linalg.qr(rng.normal(size=(5, 2)))[0]
     data = 0.3 + rng.normal(size=(200, 2)) * [1.0, 0.5] @ plane.T + rng.normal(scale=0.05, size=(200, 5))
     basis = eigen_entanglement(data, variance=0.8)
     assert basis.components.shape == (2, 5) and basis.explained.sum() >= 0.8
+    # Standard deviations along the components: the drawn scales 1 and 0.5 (plus a little noise).
+    assert basis.scales == pytest.approx([1.0, 0.5], rel=0.15)
     assert np.allclose(basis.components @ basis.components.T, np.eye(2), atol=1e-9)
     # The principal plane is the one the data were drawn on.
     assert np.allclose(np.abs(np.linalg.svd(plane.T @ basis.components.T)[1]), 1.0, atol=0.02)
@@ -106,6 +162,8 @@ def test_eigen_entanglement_keeps_the_components_that_explain_eighty_percent():
     towards = basis.mean - start
     assert np.allclose(span @ (span.T @ towards), towards)  # the mean is reachable from the start
     assert EigenEntanglement.from_dict(basis.as_dict()).components == pytest.approx(basis.components)
+    with pytest.raises(ValueError, match="scales"):
+        EigenEntanglement.from_dict({k: v for k, v in basis.as_dict().items() if k != "scales"})
     with pytest.raises(ValueError, match="identical"):
         eigen_entanglement(np.ones((4, 5)))
     with pytest.raises(ValueError, match="variance"):
