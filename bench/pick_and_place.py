@@ -218,7 +218,11 @@ def bench_planning(seeds: int) -> float | None:
         print("\nOMPL not installed (pip install ompl): OMPL row skipped")
     else:
         rows.append(("OMPL RRTConnect (range 1.0)", ompl))
-    results = {name: [run(seed) for seed in range(seeds)] for name, run in rows}
+    # Seed by seed, every planner in turn: a change of machine load hits all rows alike.
+    results: dict[str, list] = {name: [] for name, _ in rows}
+    for seed in range(seeds):
+        for name, run in rows:
+            results[name].append(run(seed))
     baseline = statistics.median(s for _, s, _ in results[rows[-1][0]]) if ompl is not None else None
     print(
         f"\nPlanning: the tree's carry (table -> tray, sphere on the route, held object), {seeds} seeds, "
