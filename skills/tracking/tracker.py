@@ -377,7 +377,7 @@ class MultiSphereTracker:
                         continue
                     d2 = track.mahalanobis_sq(det)
                     if d2 <= self.gate or self.one_track_per_label:
-                        cost[i, j] = d2
+                        cost[i, j] = min(d2, 1e8)  # below the "not admissible" sentinel, however far
                     elif np.linalg.norm(det.centre - track.position) <= self.max_jump:
                         cost[i, j] = self.gate + d2  # admissible, but any in-gate pairing wins
             rows, cols = linear_sum_assignment(cost)
