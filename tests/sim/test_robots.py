@@ -151,6 +151,17 @@ def test_skeleton_chains_follow_the_links():
             np.hypot(nao_urdf.HAND_OFFSET_X, nao_urdf.HAND_OFFSET_Z),
         ]
         np.testing.assert_allclose(segment_lengths, expected, atol=1e-6)
+        for limb, points in nao.SKELETON.items():  # vertices are each link frame's offset point
+            frames = [nao.transform_link_to_world(link) for link, _ in points]
+            from_frames = [
+                f[:3, :3] @ np.asarray(offset) + f[:3, 3]
+                for f, (_, offset) in zip(frames, points, strict=True)
+            ]
+            np.testing.assert_allclose(chains[limb], from_frames, atol=1e-9)
+        np.testing.assert_allclose(nao.skeleton(["left_arm"])["left_arm"], chains["left_arm"], atol=1e-12)
+        assert set(nao.skeleton(["spine", "left_leg"])) == {"spine", "left_leg"}
+        with pytest.raises(ValueError, match="no limbs"):
+            nao.skeleton(["left_wing"])
         assert np.count_nonzero(arm.camera("scene").capture().body_ids == arm.body_id) > 500
         panda_chain = arm.skeleton()["arm"]
         np.testing.assert_allclose(panda_chain[-1], arm.transform_end_effector_to_world()[:3, 3], atol=1e-9)
@@ -183,3 +194,26 @@ def test_nao_limb_links_split_arms_from_legs():
         assert {robot.link_names[i + 1] for i in arm_links} == {"LForeArm", "LHand", "LHandTip"}
         with pytest.raises(ValueError, match="no movable joint"):
             robot.links_moved_by(["LElbowRol"])
+
+
+def _settling_times(physics_hz: float) -> list[float]:
+    """Sim seconds until a NAO shoulder's step response is within 50 %, 10 % and 1 % of the step."""
+    with World(scene="empty", seed=0, physics_hz=physics_hz) as world:
+        robot = world.add_robot("nao", {"model": "nao", "base": [0.0, 0.0, 0.0, 0.0]})
+        world.ready()
+        start = robot.joint_positions(["LShoulderPitch"])[0]
+        robot.set_joint_position_targets({"LShoulderPitch": 0.4}, max_efforts={"LShoulderPitch": 2.5})
+        errors = []
+        for _ in range(int(1.0 * physics_hz)):
+            world.step()
+            errors.append(abs(robot.joint_positions(["LShoulderPitch"])[0] - 0.4) / abs(start - 0.4))
+        errors = np.array(errors)
+        return [(np.argmax(errors < fraction) + 1) / physics_hz for fraction in (0.5, 0.1, 0.01)]
+
+
+def test_position_motors_settle_in_the_same_sim_time_at_any_physics_rate():
+    """The per-step position gain scales with the step: the motor's response is a property of sim time."""
+    reference = _settling_times(240.0)
+    assert 0.1 < reference[1] < 0.2 and reference[2] < 0.3
+    for rate in (120.0, 80.0):
+        np.testing.assert_allclose(_settling_times(rate), reference, rtol=0.2)

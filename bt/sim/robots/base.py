@@ -16,7 +16,14 @@ import numpy as np
 import pybullet as p
 
 from bt.sim.options import OptionSpec, resolve_options
-from bt.sim.transforms import matrix_to_pose, pose_to_matrix, rotation_yaw, wrap_angle, yaw_quaternion
+from bt.sim.transforms import (
+    matrix_to_pose,
+    pose_to_matrix,
+    quaternion_to_matrix,
+    rotation_yaw,
+    wrap_angle,
+    yaw_quaternion,
+)
 
 if TYPE_CHECKING:
     from bt.sim.camera import Camera
@@ -61,6 +68,13 @@ class JointStates:
     positions: np.ndarray
     velocities: np.ndarray
     efforts: np.ndarray
+
+
+#: Position gain of the joint position motors per second of sim time (1/s). pybullet's default gain is 0.1
+#: per step, which at 240 Hz is 24/s; a fixed per-step gain would make every motor's time constant grow
+#: with the step (at 80 Hz an arm took 2.6x as long to settle to 1 %), so the per-step gain is this times
+#: the step: the same motor response at every physics rate.
+POSITION_GAIN_PER_SECOND = 24.0
 
 
 class _BasePathMotion:
@@ -288,6 +302,7 @@ class Robot(abc.ABC):
         """
         joints, values = self._targets(targets)
         self._reject_kinematic(joints)
+        position_gain = min(1.0, POSITION_GAIN_PER_SECOND * self.world.dt)
         for joint, value in zip(joints, values, strict=True):
             effort = (
                 joint.max_effort if max_efforts is None else max_efforts.get(joint.name, joint.max_effort)
@@ -301,6 +316,8 @@ class Robot(abc.ABC):
                 p.POSITION_CONTROL,
                 targetPosition=min(max(float(value), joint.lower), joint.upper),
                 force=float(effort),
+                positionGain=position_gain,
+                velocityGain=1.0,
                 physicsClientId=self._client,
                 **kwargs,
             )
@@ -400,22 +417,47 @@ class Robot(abc.ABC):
         base = self.transform_base_to_world() if -1 in indices else None
         return [base if i == -1 else by_index[i] for i in indices]
 
-    def skeleton(self) -> dict[str, np.ndarray]:
+    def skeleton(self, limbs: list[str] | None = None) -> dict[str, np.ndarray]:
         """Line-segment chains per limb in the world frame.
+
+        Args:
+            limbs: Names of ``SKELETON`` limbs to compute; default all.
 
         Returns:
             ``{limb: (k, 3) vertex array (m)}``, vertices ordered from the limb's root to its tip; this is
             the curve the writhe matrix takes.
+
+        Raises:
+            ValueError: An unknown limb name.
         """
-        chains: dict[str, np.ndarray] = {}
-        for limb, points in self.SKELETON.items():
-            transforms = self._link_transforms([link for link, _ in points])
-            chains[limb] = np.array(
-                [
-                    t[:3, :3] @ np.asarray(offset) + t[:3, 3]
-                    for t, (_, offset) in zip(transforms, points, strict=True)
-                ]
+        selected = list(self.SKELETON) if limbs is None else list(limbs)
+        unknown = [limb for limb in selected if limb not in self.SKELETON]
+        if unknown:
+            raise ValueError(f"robot {self.name!r}: no limbs {unknown}; limbs: {sorted(self.SKELETON)}")
+        # One getLinkStates call for every link of the selected limbs; vertices from positions and
+        # quaternions directly (this runs every tick for each agent's published chains).
+        links = sorted({self.link_index(link) for limb in selected for link, _ in self.SKELETON[limb]})
+        moving = [i for i in links if i >= 0]
+        frames: dict[int, tuple] = {}
+        if moving:
+            states = p.getLinkStates(
+                self.body_id, moving, computeForwardKinematics=True, physicsClientId=self._client
             )
+            frames = {i: (state[4], state[5]) for i, state in zip(moving, states, strict=True)}
+        if -1 in links:
+            base = self.transform_base_to_world()
+            frames[-1] = (base[:3, 3], None, base[:3, :3])
+        chains: dict[str, np.ndarray] = {}
+        for limb in selected:
+            vertices = []
+            for link, offset in self.SKELETON[limb]:
+                frame = frames[self.link_index(link)]
+                position = np.asarray(frame[0], dtype=float)
+                if any(offset):
+                    rotation = frame[2] if frame[1] is None else quaternion_to_matrix(frame[1])
+                    position = position + rotation @ np.asarray(offset, dtype=float)
+                vertices.append(position)
+            chains[limb] = np.array(vertices)
         return chains
 
     # ---------------------------------------------------------------- pinocchio
