@@ -24,7 +24,7 @@ from skills.control.formation import FormationGains, TrapezoidProfile, formation
 from skills.perception.pointcloud import euclidean_clusters, voxel_downsample
 from skills.topology.entanglement import Manipulator, interior_radius, secure_entanglement, secure_pair
 from skills.topology.hook_search import EigenEntanglement, HookProblem, HookSearch
-from skills.topology.loop_geometry import loop_geometry, split_loop_edges
+from skills.topology.loop_geometry import fit_plane, loop_geometry, split_loop_edges
 from skills.topology.loops import extract_loops
 from skills.topology.scoring import EntanglementWeights
 from skills.topology.writhe import clearance, segment_distances_batch
@@ -249,8 +249,9 @@ class Scan(_TeamLeaf, register=False):
     agents have shared theirs, merges them: voxel grid, Euclidean clusters (the object is the largest),
     ``extract_loops``, graspable loops only, and of those the upright ones (plane normal within ~64 deg
     of horizontal: the arms pass through horizontally, the seed's approach heuristic from the loop
-    normal), the highest one (the arms reach over the object; a tunnel under it is not for them). Then the plane
-    fit, the vertical split of the loop's edges between the agents (F: E -> A), and the grasp pose: on the
+    normal), the highest one (the arms reach over the object; a tunnel under it is not for them), projected
+    onto its handle's plane (``hole_plane``: the closing part of a shortest loop runs along one rim of the
+    opening, an arbitrary side; see :meth:`_in_handle_plane`). Then the plane fit, the vertical split of the loop's edges between the agents (F: E -> A), and the grasp pose: on the
     loop's long horizontal axis, ``stand_off`` from its centre at this agent's end, facing the centre,
     shifted ``sideways`` so the hooking arm's shoulder is beside the loop plane.
     """
@@ -272,6 +273,12 @@ class Scan(_TeamLeaf, register=False):
         "hand_width": PortInformation(
             float, required=False, default_value=0.05, description="arm width a graspable loop admits (m)"
         ),
+        "edge_length": PortInformation(
+            float,
+            required=False,
+            default_value=0.03,
+            description="longest edge d of the loop complex (m): bridges sampling gaps, below the hand width",
+        ),
         "loop_vertices": PortInformation(
             int, required=False, default_value=40, description="vertices of the resampled loop"
         ),
@@ -289,6 +296,18 @@ class Scan(_TeamLeaf, register=False):
         ),
         "shared_loop": PortInformation(
             np.ndarray, required=False, default_value=np.zeros((0, 3)), description="loop found by a partner"
+        ),
+        "hole_plane": PortInformation(
+            bool,
+            required=False,
+            default_value=True,
+            description="project the loop onto its handle's plane (the hole's plane; see _in_handle_plane)",
+        ),
+        "handle_rise": PortInformation(
+            float,
+            required=False,
+            default_value=0.03,
+            description="vertices this far above the loop's lowest are its handle part (m)",
         ),
     }
     OUTPUT_PORTS = {
@@ -353,7 +372,10 @@ class Scan(_TeamLeaf, register=False):
         loops = [
             loop
             for loop in extract_loops(
-                cloud, hand_width=self.get_input("hand_width"), n_vertices=self.get_input("loop_vertices")
+                cloud,
+                edge_length=self._edge_length(),
+                hand_width=self.get_input("hand_width"),
+                n_vertices=self.get_input("loop_vertices"),
             )
             if loop.graspable
         ]
@@ -365,12 +387,58 @@ class Scan(_TeamLeaf, register=False):
         if not upright:
             raise RuntimeError(f"no upright graspable loop among {len(loops)} graspable loops")
         loop = max(upright, key=lambda candidate: float(candidate.vertices[:, 2].mean())).vertices
+        if self.get_input("hole_plane"):
+            loop = self._in_handle_plane(loop)
         names = list(bases)
         assignment = split_loop_edges(
             loop_geometry(loop), np.array([[b[0], b[1], 0.0] for b in bases.values()]), mode="vertical"
         )
         owner = {name: np.flatnonzero(assignment == i).tolist() for i, name in enumerate(names)}
         return loop, cloud, owner
+
+    def _edge_length(self) -> float:
+        """The complex's longest edge d (m): the ``edge_length`` port, checked against the sampling and the hand.
+
+        The automatic rule of :func:`extract_loops` picked d ~ 9 cm on some two-view clouds of the basket
+        (seeds 6, 8, 15 of the demo, against ~2.6 cm on others): the complex then fills the corners between
+        the handle's legs and the rim, and the shortest loop cuts across them (a hole 2 cm shorter whose
+        area misses the corners; no pair of hooks then passed Alg. 3). A d that bridges sampling gaps
+        (several voxels) but stays below the hand width keeps every gap an arm could pass open.
+
+        Raises:
+            ValueError: d not above twice the voxel size, or not below the hand width.
+        """
+        d, voxel, hand = self.get_input("edge_length"), self.get_input("voxel"), self.get_input("hand_width")
+        if not (2.0 * voxel < d < hand):
+            raise ValueError(
+                f"edge_length {d} m must lie between 2 voxels ({2 * voxel} m) and hand_width ({hand} m)"
+            )
+        return float(d)
+
+    def _in_handle_plane(self, loop: np.ndarray) -> np.ndarray:
+        """The loop with every vertex projected onto the plane of its handle part (the vertices more than
+        ``handle_rise`` above its lowest one).
+
+        The shortest loop around a handle over an opening closes along the rim on one side of the opening:
+        either side gives an equally short loop of the same class, so which one comes out is decided by
+        sensor noise and viewpoint. That loop is not planar (its plane tilts ~27 deg toward the chosen rim)
+        and its traversable area lies on one agent's side of the handle, so Alg. 3's inward test and the
+        escape directions hold that agent to a longer reach than its partner. Projected onto the handle's
+        plane, the closing part runs straight under the handle: the hole's own plane, the same for
+        either choice and symmetric for agents on both sides (seed §III-B-2 fits a plane to the loop,
+        assuming it is about planar).
+
+        Raises:
+            RuntimeError: Fewer than 3 handle vertices, or collinear ones (no handle plane).
+        """
+        handle = loop[loop[:, 2] > loop[:, 2].min() + self.get_input("handle_rise")]
+        if handle.shape[0] < 3:
+            raise RuntimeError(f"the loop has {handle.shape[0]} vertices above its lowest: no handle to fit")
+        try:
+            centroid, normal, _ = fit_plane(handle)
+        except ValueError as error:
+            raise RuntimeError(f"no handle plane: {error}") from error
+        return loop - np.outer((loop - centroid) @ normal, normal)
 
     def _grasp_pose(self, loop: np.ndarray, my_edges: list[int]) -> list[float]:
         flat = loop[:, :2]
@@ -847,8 +915,10 @@ class Entangle(_TeamLeaf, register=False):
                 f"no secure entanglement within {result.nodes} nodes (best GLI {result.gli:.3f}, "
                 f"virtually linked: {result.found})"
             )
+        plan = "none" if not self.published else ("mirror-secure" if self.published_compatible else "best")
         self.feedback_message = (
-            f"searching: {self.search.count} nodes, best GLI {self.search.glis[self.search.best]:.3f}"
+            f"searching: {self.search.count} nodes, best GLI {self.search.glis[self.search.best]:.3f}; "
+            f"alike partners {sorted(self.mirrors)}, plan out: {plan}, hint: {self.attracted_to is not None}"
         )
         return Status.RUNNING
 

@@ -628,12 +628,15 @@ class HookSearch:
 
         RRT-Connect under the current clearances; the path is added to the tree as a chain of nodes
         ``step`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
-        dynamic goal like the nodes of a round. Returns whether the branch was added.
+        dynamic goal like the nodes of a round. Returns whether the branch was added. A search in an
+        eigen subspace does not connect (the path would leave the subspace) until its full-space fallback.
         """
         target = np.asarray(goal, dtype=np.float64)
         limits = self.problem.joint_limits
         if target.shape != (self.dims,) or np.any(target < limits[:, 0]) or np.any(target > limits[:, 1]):
             raise ValueError(f"goal must be a ({self.dims},) configuration inside the joint limits")
+        if self.subspace is not None and not self._sampling_full_space:
+            return False
         if self.found_secure or not self.checker.valid(self.problem.chains(target[None]))[0]:
             return False
         path = self._plan_from_start(target, seconds)
@@ -735,10 +738,14 @@ class HookSearch:
             + (eigen.mean + coefficients @ eigen.components - self.q_start) @ self.basis @ self.basis.T
         )
         samples = np.where((self.rng.random(count) < 0.5)[:, None], focused, projected)
-        if self.subspace_fallback is not None and self.count >= self.subspace_fallback:
+        if self._sampling_full_space:
             use_full = self.rng.random(count) < 0.5
             samples[use_full] = full[use_full]
         return samples
+
+    @property
+    def _sampling_full_space(self) -> bool:
+        return self.subspace_fallback is not None and self.count >= self.subspace_fallback
 
     @property
     def plateaued(self) -> bool:
