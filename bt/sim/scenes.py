@@ -120,7 +120,11 @@ class BasketCarryScene(Scene):
         "observe_distance": OptionSpec(
             float, 0.70, "default robot distance from the basket along the handle (m)"
         ),
-        "solver_iterations": OptionSpec(int, 100, "pybullet solver iterations (the carry needs ~100)"),
+        "solver_iterations": OptionSpec(
+            int,
+            100,
+            "pybullet solver iterations; arm motors under gravity hold within 0.1 mrad at 100, 3 mrad at 30",
+        ),
         "lift_threshold": OptionSpec(float, 0.05, "lift that counts as lifted (m)"),
         "carry_threshold": OptionSpec(float, 1.0, "horizontal distance that counts as carried (m)"),
         "max_tilt_deg": OptionSpec(
