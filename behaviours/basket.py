@@ -554,6 +554,12 @@ class Entangle(_TeamLeaf, register=False):
             default_value=1200,
             description="nodes after which an eigen-subspace search also samples the full joint space",
         ),
+        "eigen_entry": PortInformation(
+            float,
+            required=False,
+            default_value=0.0,
+            description="wall s to enter the eigen subspace around its mean (0: the subspace through the start)",
+        ),
         "max_nodes": PortInformation(int, required=False, default_value=4000, description="search budget"),
         "parents_per_round": PortInformation(
             int, required=False, default_value=4, description="best nodes expanded together per search round"
@@ -684,6 +690,7 @@ class Entangle(_TeamLeaf, register=False):
             secure_filter=None if single else self._preliminary_with_partners,
             subspace=subspace,
             subspace_fallback=self.get_input("eigen_fallback") if subspace is not None else None,
+            subspace_entry=self.get_input("eigen_entry"),
             max_nodes=self.get_input("max_nodes"),
             parents=self.get_input("parents_per_round"),
             stop_on_plateau=single,

@@ -82,7 +82,7 @@ def _tick(nodes: list, world: World, clock: SimClock, max_time: float) -> list[S
     return statuses
 
 
-def search_episode(seed: int, eigen: dict) -> dict:
+def search_episode(seed: int, eigen: dict, eigen_entry: float = 0.0) -> dict:
     """Scan, place at the grasp poses, Entangle (search phase timed); returns per-agent figures."""
     py_trees.blackboard.Blackboard.clear()
     team = {"team": "{/shared/team}", "team_out": "{/shared/team}"}
@@ -128,6 +128,7 @@ def search_episode(seed: int, eigen: dict) -> dict:
                 object_cloud="{/shared/cloud}",
                 edge_owner="{/shared/owner}",
                 eigen=eigen,
+                eigen_entry=eigen_entry,
                 **team,
             )
             for agent in AGENTS
@@ -167,6 +168,12 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--skip-batch", action="store_true", help="only the search comparison")
     parser.add_argument("--variance", type=float, default=0.8, help="variance the eigen-entanglement keeps")
+    parser.add_argument(
+        "--eigen-entry",
+        type=float,
+        default=0.0,
+        help="s to enter the subspace around the mean (0: the subspace through the start)",
+    )
     args = parser.parse_args()
     print(f"basket carry bench: {args.seeds} seeds; machine load {os.getloadavg()[0]:.1f} (2 cores, shared)")
 
@@ -192,7 +199,10 @@ def main() -> int:
             if not row["success"]:
                 print(f"  seed {row['seed']}: {row['failure']}; criteria {row['criteria']}")
 
-    print("\n2. Entangle search per agent (wall time inside the search; walk skipped)")
+    print(
+        "\n2. Entangle search per agent (wall time inside the search; walk skipped; "
+        f"machine load {os.getloadavg()[0]:.1f})"
+    )
     training = [search_episode(1000 + seed, {}) for seed in range(args.train_seeds)]
     good = np.concatenate([t["good"] for t in training if len(t["good"])])
     basis = eigen_entanglement(good, variance=args.variance)
@@ -203,7 +213,7 @@ def main() -> int:
     results = {"full joint space": [], "eigen subspace": []}
     for seed in range(args.seeds):
         results["full joint space"].append(search_episode(seed, {}))
-        results["eigen subspace"].append(search_episode(seed, basis.as_dict()))
+        results["eigen subspace"].append(search_episode(seed, basis.as_dict(), args.eigen_entry))
     print(
         f"{'search':<20}{'agreed':>9}{'median s':>10}{'p90 s':>8}{'max s':>8}{'median nodes':>14}{'goal':>10}"
     )

@@ -33,6 +33,7 @@ Pure numpy/scipy: no simulator. Units: radians for joints, metres for chains.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -358,6 +359,8 @@ class HookSearch:
         secure_filter: Optional batched necessary condition of ``secure``: chains (K, m, 3) -> (K,) bool.
         subspace: Sample in the eigen-entanglement subspace (see above) instead of the full space.
         subspace_fallback: Nodes after which a subspace search samples the full space too; ``None``: never.
+        subspace_entry: Seconds to grow a branch from the start into the subspace around the mean and search
+            there (see :meth:`_enter_subspace`); 0: the subspace through the start.
         spread: Sampling half-width along each principal component, in standard deviations.
         max_nodes: Node budget.
         batch: Children proposed per parent.
@@ -392,6 +395,7 @@ class HookSearch:
         secure_filter: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
         subspace: EigenEntanglement | None = None,
         subspace_fallback: int | None = None,
+        subspace_entry: float = 0.0,
         spread: float = 2.5,
         max_nodes: int = 1500,
         batch: int = 8,
@@ -451,6 +455,7 @@ class HookSearch:
         self.subspace_fallback = subspace_fallback
         self.spread = spread
         self.basis = None if subspace is None else subspace.subspace_through(q_start)
+        self.anchor = q_start
         first = self._score(start_chain[None])
         if first.capped[0]:
             raise ValueError("the start configuration exceeds the |T| cap")
@@ -463,6 +468,7 @@ class HookSearch:
         self._parents = np.empty(capacity, dtype=int)
         self._expansions = np.zeros(capacity, dtype=int)
         self._alive = np.ones(capacity, dtype=bool)
+        self._in_subspace = np.ones(capacity, dtype=bool)
         self.count = 0
         self._append(q_start[None], start_chain[None], first.scores[:1], first.gli[:1], np.array([-1]))
         self.best = 0
@@ -476,6 +482,44 @@ class HookSearch:
         self.last_growth_node = 0
         self.best_linked = abs(_virtual_linking(start_chain, problem.loop)) > 0.5
         self.reason = ""
+        if subspace is not None and subspace_entry > 0:
+            self._enter_subspace(subspace, subspace_entry)
+
+    def _enter_subspace(self, eigen: EigenEntanglement, seconds: float) -> None:
+        """Grow a branch from the start into the principal subspace around the mean (``mean + span``) and
+        search there: the affine subspace of the good configurations themselves, not one through the start.
+        Entry targets: the start's projection onto it, then samples near the mean; the first one reachable
+        within ``seconds`` (RRT-Connect) is grafted; if none is, the subspace through the start is kept."""
+        basis = eigen.components.T
+        projection = eigen.mean + (self.q_start - eigen.mean) @ basis @ basis.T
+        half_width = self.spread * eigen.scales
+        near_mean = (
+            eigen.mean + self.rng.uniform(-half_width, half_width, (12, half_width.size)) @ eigen.components
+        )
+        limits = self.problem.joint_limits
+        targets = np.vstack([projection, eigen.mean, near_mean])
+        targets = targets[np.all((targets >= limits[:, 0]) & (targets <= limits[:, 1]), axis=1)]
+        targets = targets[self.checker.valid(self.problem.chains(targets))]
+        began = time.perf_counter()
+        for target in targets:
+            left = seconds - (time.perf_counter() - began)
+            if left <= 0:
+                break
+            path = self._plan_from_start(target, left)
+            if path is None:
+                continue
+            points = _densify(path, self.step_length)[1:]
+            chains = self.problem.chains(points)
+            result = self._score(chains)
+            if np.any(result.capped):
+                continue
+            parents = np.concatenate([[0], self.count + np.arange(points.shape[0] - 1)])
+            added = self._append(points, chains, result.scores, result.gli, parents)
+            self._in_subspace[: self.count] = False
+            self._in_subspace[added[-1]] = True  # the entry: the search grows from here, in mean + span
+            self.basis, self.anchor = basis, eigen.mean
+            self.best = int(added[-1]) if self._scores[added[-1]] > self._scores[self.best] else self.best
+            return
 
     # Tree storage: preallocated arrays, the first ``count`` rows are the nodes (views below).
     @property
@@ -514,6 +558,7 @@ class HookSearch:
             self._parents = np.concatenate([self._parents, np.empty(grow, dtype=int)])
             self._expansions = np.concatenate([self._expansions, np.zeros(grow, dtype=int)])
             self._alive = np.concatenate([self._alive, np.ones(grow, dtype=bool)])
+            self._in_subspace = np.concatenate([self._in_subspace, np.ones(grow, dtype=bool)])
         self._configs[added] = configs
         self._chains[added] = chains
         self._scores[added] = scores
@@ -521,6 +566,7 @@ class HookSearch:
         self._parents[added] = parents
         self._expansions[added] = 0
         self._alive[added] = True
+        self._in_subspace[added] = True
         self.count += added.size
         return added
 
@@ -628,15 +674,13 @@ class HookSearch:
 
         RRT-Connect under the current clearances; the path is added to the tree as a chain of nodes
         ``step`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
-        dynamic goal like the nodes of a round. Returns whether the branch was added. A search in an
-        eigen subspace does not connect (the path would leave the subspace) until its full-space fallback.
+        dynamic goal like the nodes of a round. Returns whether the branch was added. In an eigen-subspace
+        search the branch may leave the subspace (the search's own expansion stays in it).
         """
         target = np.asarray(goal, dtype=np.float64)
         limits = self.problem.joint_limits
         if target.shape != (self.dims,) or np.any(target < limits[:, 0]) or np.any(target > limits[:, 1]):
             raise ValueError(f"goal must be a ({self.dims},) configuration inside the joint limits")
-        if self.subspace is not None and not self._sampling_full_space:
-            return False
         if self.found_secure or not self.checker.valid(self.problem.chains(target[None]))[0]:
             return False
         path = self._plan_from_start(target, seconds)
@@ -716,8 +760,8 @@ class HookSearch:
         if self._attractor is not None:
             point, fraction, sigma = self._attractor
             near = point + self.rng.normal(scale=sigma, size=(count, self.dims))
-            if self.basis is not None:
-                near = self.q_start + (near - self.q_start) @ self.basis @ self.basis.T
+            if self.basis is not None and not self._sampling_full_space:
+                near = self.anchor + (near - self.anchor) @ self.basis @ self.basis.T
             chosen = self.rng.random(count) < fraction
             samples[chosen] = near[chosen]
         return samples
@@ -729,14 +773,11 @@ class HookSearch:
             return full
         # Half the samples: uniform ones projected onto the subspace through the start (explores it); the
         # other half near the good configurations (mean +- spread standard deviations per component).
-        eigen = self.subspace
-        projected = self.q_start + (full - self.q_start) @ self.basis @ self.basis.T
+        eigen, anchor, basis = self.subspace, self.anchor, self.basis
+        projected = anchor + (full - anchor) @ basis @ basis.T
         half_width = self.spread * eigen.scales
         coefficients = self.rng.uniform(-half_width, half_width, size=(count, half_width.size))
-        focused = (
-            self.q_start
-            + (eigen.mean + coefficients @ eigen.components - self.q_start) @ self.basis @ self.basis.T
-        )
+        focused = anchor + (eigen.mean + coefficients @ eigen.components - anchor) @ basis @ basis.T
         samples = np.where((self.rng.random(count) < 0.5)[:, None], focused, projected)
         if self._sampling_full_space:
             use_full = self.rng.random(count) < 0.5
@@ -775,6 +816,10 @@ class HookSearch:
     def _pick_parents(self) -> NDArray[np.int_]:
         configs_array = self.configs
         penalised = self.scores - 0.002 * self._expansions[: self.count]
+        usable = self._alive[: self.count].copy()
+        if not self._sampling_full_space:
+            usable &= self._in_subspace[: self.count]
+        penalised = np.where(usable, penalised, -np.inf)
         chosen: list[int] = []
         ranked: NDArray[np.int_] | None = None
         greedy_rank = 0
@@ -796,7 +841,7 @@ class HookSearch:
             target = self._sample(1)[0]
             offsets = configs_array - target
             distances = np.einsum("nd,nd->n", offsets, offsets)
-            distances[~self._alive[: self.count]] = np.inf
+            distances[~usable] = np.inf
             nearest = int(np.argmin(distances))
             if nearest not in chosen:
                 chosen.append(nearest)
