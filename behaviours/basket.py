@@ -551,7 +551,7 @@ class Entangle(_TeamLeaf, register=False):
         "eigen_fallback": PortInformation(
             int,
             required=False,
-            default_value=1200,
+            default_value=400,
             description="nodes after which an eigen-subspace search also samples the full joint space",
         ),
         "eigen_entry": PortInformation(

@@ -39,6 +39,8 @@ from skills.topology.hook_search import eigen_entanglement
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = REPO / "trees" / "basket_carry.yaml"
 AGENTS = ("left", "right")
+#: Entangle's default ``eigen_fallback`` (nodes in the subspace before sampling the full space too).
+FALLBACK_NODES = int(Entangle.INPUT_PORTS["eigen_fallback"].default_value)
 READY = {
     "left": [0.4, 1.25, 0.0, -0.05, 0.0],
     "right": [0.4, -1.25, 0.0, 0.05, 0.0],
@@ -215,7 +217,8 @@ def main() -> int:
         results["full joint space"].append(search_episode(seed, {}))
         results["eigen subspace"].append(search_episode(seed, basis.as_dict(), args.eigen_entry))
     print(
-        f"{'search':<20}{'agreed':>9}{'median s':>10}{'p90 s':>8}{'max s':>8}{'median nodes':>14}{'goal':>10}"
+        f"{'search':<20}{'agreed':>9}{'median s':>10}{'p90 s':>8}{'max s':>8}{'median nodes':>14}"
+        f"{'ended < fallback':>18}{'goal':>10}"
     )
     medians = {}
     for name, episodes in results.items():
@@ -223,11 +226,17 @@ def main() -> int:
         nodes = [n for e in episodes for n in e["nodes"]]
         agreed = sum(e["ok"] for e in episodes)
         medians[name] = _median(seconds)
+        early = sum(n < FALLBACK_NODES for n in nodes)
         print(
             f"{name:<20}{f'{agreed}/{len(episodes)}':>9}{_median(seconds):>10.3f}"
             f"{float(np.percentile(seconds, 90)) if seconds else float('nan'):>8.3f}"
-            f"{max(seconds) if seconds else float('nan'):>8.3f}{_median(nodes):>14.0f}{'<= 0.5 s':>10}"
+            f"{max(seconds) if seconds else float('nan'):>8.3f}{_median(nodes):>14.0f}"
+            f"{f'{early}/{len(nodes)}':>18}{'<= 0.5 s':>10}"
         )
+    print(
+        f"(the eigen search samples only in the subspace for its first {FALLBACK_NODES} nodes, then half in the "
+        "full space; 'ended < fallback' counts agents whose search ended before that)"
+    )
     ratio = medians["full joint space"] / medians["eigen subspace"]
     print(f"eigen subspace vs full space: {ratio:.2f}x the speed (median search time)")
     return 0
