@@ -21,6 +21,17 @@ are also checked against a clearance model: chain segments (with a radius each) 
 optional obstacle points (e.g. the object's point cloud, the seed's "another collision avoidance
 algorithm using K_d2 as a collision model"), densely along every edge.
 
+Partners (the dynamic goal): :meth:`HookSearch.set_partner_chains` re-scores the tree against new
+partner chains (e.g. a published plan) and cuts off every branch whose edge now passes too close to
+them; :meth:`HookSearch.connect` grows an RRT-Connect branch from the start to a hinted configuration
+(e.g. a partner's plan mapped to this agent) and :meth:`HookSearch.attract` draws a share of the samples
+near it. Both change the expansion order only; the search still ends on ``secure``. A secure node whose
+tree path fails ``path_check`` may get a fresh path (``path_repair``).
+
+Speed: with ``HookProblem.batch_kinematics`` every round computes all its chains in one call; the tree
+lives in preallocated arrays; a round expands ``parents`` best nodes at once, checks the children's ends
+before their edges, and ``secure_filter`` refuses candidates in one batched call before ``secure``.
+
 Eigen-entanglement: :func:`eigen_entanglement` is the PCA of a set of good entangling configurations
 (centred on their mean), keeping the fewest components that explain at least 80 % of their variance.
 Given one, the search draws its random samples in the principal subspace around the mean (within a few
