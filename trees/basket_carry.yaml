@@ -6,9 +6,14 @@ name: basket_carry
 world:
   scene: basket_carry
   seed: 0
-  physics_hz: 240
+  # 120 Hz, 100 solver iterations: half the steps of 240 Hz. The hooked reference carry holds at least as well
+  # (bench/sim.py: hook slip 0.4 mm, tilt 0.2 deg; 8.4 mm, 3.1 deg at 240 Hz) and arm motors settle in the
+  # same sim time (bt.sim scales their gain with the step). Fewer iterations let arm motors sag under
+  # gravity (3 mrad at 30 with the arms held out), which shifts the hooks the search planned.
+  physics_hz: 120
   tick_hz: 20
   max_sim_time: 90
+  options: {solver_iterations: 100}
 agents:
   left:
     robot: {model: nao, base: [-0.70, -0.064, 0.0, 0.0], posture: crouch}
