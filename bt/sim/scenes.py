@@ -135,6 +135,11 @@ class BasketCarryScene(Scene):
             0.0,
             "smallest share of the lifted basket's support each robot's arms must give (0: unchecked)",
         ),
+        "max_leg_force_share": OptionSpec(
+            float,
+            1.0,
+            "largest share of the robots' contact impulse on the lifted basket that legs may give (1: unchecked)",
+        ),
     }
     SIDEWAYS_OFFSET: ClassVar[float] = 0.064
     GRASP_DISTANCE: ClassVar[float] = 0.185
@@ -162,6 +167,8 @@ class BasketCarryScene(Scene):
         self._support_by_arms: list[float] = []
         self._support_total = 0.0
         self._leg_contact_steps = 0
+        self._contact_impulse = 0.0
+        self._leg_impulse = 0.0
         self._start: np.ndarray | None = None
 
     def _basket_frame_pose(self, x: float, y: float, yaw_offset: float, *, nominal: bool) -> list[float]:
@@ -249,13 +256,17 @@ class BasketCarryScene(Scene):
                 arms, legs = self._limbs[index].get("arms", ()), self._limbs[index].get("legs", ())
                 for point in points:
                     # normal_on_b points from the basket (B) to the robot (A): the push on the basket is -n f.
-                    upward = -point[7][2] * point[9] * self.world.dt
+                    impulse = point[9] * self.world.dt
+                    upward = -point[7][2] * impulse
+                    self._contact_impulse += impulse
                     if upward > 0.0:
                         self._support_total += upward
                         if point[3] in arms:
                             self._support_by_arms[index] += upward
-                    if point[3] in legs and point[8] <= 0.0:
-                        leg_contact = True
+                    if point[3] in legs:
+                        self._leg_impulse += impulse
+                        if point[8] <= 0.0:
+                            leg_contact = True
             self._leg_contact_steps += leg_contact
         else:
             touched = True  # on (or near) the ground: not a drop
@@ -277,7 +288,10 @@ class BasketCarryScene(Scene):
         ``basket_arm_support_share`` is the share of the upward contact impulse on the lifted basket that
         came from the robots' arms (the rest from torsos, legs, heads), ``basket_min_robot_arm_share`` the
         smallest share one robot's arms gave (0 when a single robot's arms carried it alone), and
-        ``basket_leg_contact_steps`` counts lifted steps with a leg touching the basket.
+        ``basket_leg_contact_steps`` counts lifted steps with a leg touching the basket (grazing touches
+        included), ``basket_leg_force_share`` the share of the robots' normal contact impulse on the lifted
+        basket (any direction) that came from legs: kinematically posed legs have no force limit, so a leg
+        that pushes or bears the basket shows here.
         """
         position = self._basket_position() if self._start is not None else np.zeros(3)
         start = self._start if self._start is not None else position
@@ -293,6 +307,9 @@ class BasketCarryScene(Scene):
             "basket_arm_support_share": round(sum(arms) / total, 3) if total > 0 else 0.0,
             "basket_min_robot_arm_share": round(min(arms) / total, 3) if total > 0 and arms else 0.0,
             "basket_leg_contact_steps": self._leg_contact_steps,
+            "basket_leg_force_share": (
+                round(self._leg_impulse / self._contact_impulse, 4) if self._contact_impulse > 0 else 0.0
+            ),
         }
 
     def success(self) -> bool | None:
@@ -312,6 +329,8 @@ class BasketCarryScene(Scene):
             failed.append("basket_max_tilt_deg")
         if self.criteria()["basket_min_robot_arm_share"] < self.options["min_robot_arm_share"]:
             failed.append("basket_min_robot_arm_share")
+        if self.criteria()["basket_leg_force_share"] > self.options["max_leg_force_share"]:
+            failed.append("basket_leg_force_share")
         return failed
 
     def chase_view(self) -> tuple[np.ndarray, float, float, float]:

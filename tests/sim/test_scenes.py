@@ -152,9 +152,11 @@ def test_wall_hides_the_blue_sphere_from_the_scene_camera_at_its_hide_point():
         assert hidden == 0 and seen_from_side > 30
 
 
-def _reference_carry(world: World, hooking: tuple[bool, bool] = (True, True)) -> None:
+def _reference_carry(
+    world: World, hooking: tuple[bool, bool] = (True, True), robot_options: dict | None = None
+) -> None:
     """The prototype's carry (design §7): hook crouched, stand, walk 1.15 m, set down; times in sim seconds."""
-    robots = [world.add_robot("left", {"model": "nao"}), world.add_robot("right", {"model": "nao"})]
+    robots = [world.add_robot(name, {"model": "nao", **(robot_options or {})}) for name in ("left", "right")]
     world.ready()
     hook = list(REFERENCE_HOOK_LEFT_ARM.values())
     for robot, pose, hooks in zip(robots, world.scene.reference_grasp_poses(), hooking, strict=True):
@@ -207,6 +209,22 @@ def test_basket_criteria_tell_a_one_robot_carry_and_bound_the_tilt():
         assert criteria["basket_min_robot_arm_share"] < 0.02
         assert criteria["basket_max_tilt_deg"] > 0.5
         assert world.failed_criteria() == ["basket_max_tilt_deg", "basket_min_robot_arm_share"]
+
+
+def test_leg_force_share_tells_swinging_legs_that_kick_the_basket():
+    """Posed legs have no force limit: the full walking swing (0.35 rad) shoves the carried basket with the
+    shins, which the legs' share of the contact impulse shows and ``max_leg_force_share`` fails; a short
+    shuffle (the demo's 0.1 rad, 4 cm stride) keeps the legs' share small."""
+    with World(scene="basket_carry", seed=3, options={"max_leg_force_share": 0.05}) as world:
+        _reference_carry(world)
+        assert world.criteria()["basket_leg_force_share"] > 0.2
+        assert world.failed_criteria() == ["basket_leg_force_share"]
+    with World(scene="basket_carry", seed=3, options={"max_leg_force_share": 0.05}) as world:
+        _reference_carry(world, robot_options={"swing_amplitude": 0.1, "stride": 0.04})
+        assert world.criteria()["basket_leg_force_share"] < 0.05
+        assert world.success() is True
+    with World(scene="basket_carry", seed=3) as world, pytest.raises(ValueError, match="swing_amplitude"):
+        world.add_robot("left", {"model": "nao", "swing_amplitude": -0.1})
 
 
 def test_basket_criteria_detect_a_drop():

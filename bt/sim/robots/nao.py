@@ -79,6 +79,11 @@ class Nao(Robot):
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "posture": OptionSpec(str, "stand", "initial posture", ("stand", "crouch")),
         "leg_swing": OptionSpec(bool, True, "swing the legs while the base walks (animation only)"),
+        "swing_amplitude": OptionSpec(
+            float,
+            0.35,
+            "hip swing of the walking animation (rad); a short shuffle keeps the feet under the torso",
+        ),
         "arm_effort": OptionSpec(float, 2.5, "arm joint torque limit (N m); the carry needs >= 1"),
         "stride": OptionSpec(float, 0.08, "walking stride of the leg animation (m)"),
         "camera_size": OptionSpec(list, [320, 240], "head camera image size [width, height] (px)"),
@@ -129,6 +134,8 @@ class Nao(Robot):
         super().__init__(world, name, base, options)
         if self.options["arm_effort"] <= 0 or self.options["stride"] <= 0:
             raise ValueError(f"robot {name!r}: arm_effort and stride must be > 0")
+        if self.options["swing_amplitude"] < 0:
+            raise ValueError(f"robot {name!r}: swing_amplitude must be >= 0 rad")
         client = self._client
         self.arm_joint_names = {
             "left": [f"L{j}" for j in ARM_JOINT_SUFFIXES],
@@ -315,7 +322,7 @@ class Nao(Robot):
             min(1.0, self._swing_weight + rate) if moving else max(0.0, self._swing_weight - rate)
         )
         if legs_change or self._swing_weight > 0:
-            pose = self._leg_pose_values(0.35 * self._swing_weight)
+            pose = self._leg_pose_values(self.options["swing_amplitude"] * self._swing_weight)
             self._leg_reset_velocities = [
                 [(new - old) / dt] for new, old in zip(pose, self._leg_pose, strict=True)
             ]
