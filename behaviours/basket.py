@@ -463,6 +463,45 @@ class Scan(_TeamLeaf, register=False):
         return [float(position[0]), float(position[1]), float(np.arctan2(facing[1], facing[0]))]
 
 
+class _HookFrame:
+    """Where an arm chain hooks a loop: along the handle and below it, in the loop's plane.
+
+    The plane is fitted to the loop; its horizontal in-plane direction is the handle's axis, origin at the
+    middle of the loop's extent along it; the handle part is the loop's vertices more than ``rise`` above its
+    lowest one, its height along the axis interpolated between them.
+    """
+
+    def __init__(self, loop: np.ndarray, rise: float = 0.03) -> None:
+        self.centroid, self.normal, _ = fit_plane(loop)
+        axis = np.cross(self.normal, [0.0, 0.0, 1.0])
+        if np.linalg.norm(axis) < 1e-6:
+            raise ValueError("the loop is horizontal: it has no handle axis")
+        self.axis = axis / np.linalg.norm(axis)
+        along = (loop - self.centroid) @ self.axis
+        self.middle = 0.5 * (along.max() + along.min())
+        handle = loop[:, 2] > loop[:, 2].min() + rise
+        order = np.argsort(along[handle])
+        self.handle_along = along[handle][order] - self.middle
+        self.handle_height = loop[handle, 2][order]
+
+    def hook(self, chain: np.ndarray) -> tuple[float, float] | None:
+        """(distance along the handle from the middle, gap from the chain up to the handle) in m where the
+        chain crosses the loop's plane under the handle; None when it does not cross there."""
+        side = (chain - self.centroid) @ self.normal
+        for first in range(len(chain) - 1):
+            a, b = side[first], side[first + 1]
+            if a == b or (a > 0) == (b > 0):
+                continue
+            point = chain[first] + (a / (a - b)) * (chain[first + 1] - chain[first])
+            along = float((point - self.centroid) @ self.axis - self.middle)
+            if not (self.handle_along[0] <= along <= self.handle_along[-1]):
+                continue
+            gap = float(np.interp(along, self.handle_along, self.handle_height)) - float(point[2])
+            if gap > 0:
+                return along, gap
+        return None
+
+
 # ------------------------------------------------------------------------------------------------ Walk
 class Walk(_TeamLeaf, register=False):
     """Walk the base to ``goal`` = [x, y, yaw] along a straight path at <= 0.1 m/s, in the current posture."""
@@ -611,6 +650,12 @@ class Entangle(_TeamLeaf, register=False):
             default_value=0.0,
             description="extra distance (m) beyond Alg. 3's r_int a plan must keep (perception error)",
         ),
+        "hook_height_tolerance": PortInformation(
+            float,
+            required=False,
+            default_value=0.0,
+            description="largest difference (m) between the agents' gaps from forearm to handle (0: unchecked)",
+        ),
     }
     OUTPUT_PORTS = {
         **_team_out_port(),
@@ -651,6 +696,7 @@ class Entangle(_TeamLeaf, register=False):
             "hooked_at",
             "withdrawn",
             "secure_at",
+            "abandoned_at",
         ):
             team.get(self.agent_name, {}).pop(stale, None)  # a retry starts afresh
         self._set_output("team_out", team)
@@ -701,6 +747,7 @@ class Entangle(_TeamLeaf, register=False):
         self.partner_chains = partners
         self.r_int = interior_radius(loop)
         self.hook_margin = float(self.get_input("hook_margin"))
+        self.hook_frame = _HookFrame(loop)
         self.fk = fk
         self.side = side
         self.published = False
@@ -784,15 +831,58 @@ class Entangle(_TeamLeaf, register=False):
                 continue
             if clearance(chain, plan) <= margin:
                 continue
+            if not self._hooks_level(chain, plan):
+                continue
             if secure_pair(Manipulator(chain, name=self.agent_name), Manipulator(plan, name=name), self.loop):
                 self.secured_with = name
                 return True
         return False
 
+    def _hooks_level(self, chain: np.ndarray, plan: np.ndarray) -> bool:
+        """Both forearms would bear the object: their gaps below the handle (where each crosses the loop's
+        plane) differ by at most ``hook_height_tolerance`` (0: unchecked).
+
+        The lifted object hangs from the higher forearm and tilts until the lower one touches (tilt ~ gap
+        difference / hook spacing); until then, and with a torso stopping the tilt, one robot carries it
+        alone (demo seeds 5 and 13: gaps 3.3 / 1.3 cm, the lower forearm gave 2 % of the support).
+        """
+        tolerance = self.get_input("hook_height_tolerance")
+        if tolerance <= 0:
+            return True
+        mine, theirs = self.hook_frame.hook(chain), self.hook_frame.hook(plan)
+        if mine is None or theirs is None:
+            return False
+        return abs(mine[1] - theirs[1]) <= tolerance
+
+    def _abandoned_partner(self, team: dict) -> str | None:
+        """A partner whose Entangle failed (or stopped) since this attempt began: it now waits at the retry's
+        barrier and will neither hook nor publish a plan, so waiting for it would never end."""
+        for name, entry in sorted(self._partners(team).items()):
+            if float(entry.get("abandoned_at", -1e9)) >= self.started_at:
+                return name
+        return None
+
     def update(self) -> Status:
+        if self.get_input("agents") > 1:
+            gone = self._abandoned_partner(self.get_input("team"))
+            if gone is not None:
+                raise RuntimeError(
+                    f"{gone} gave up its entangling attempt (at t={self.get_input('team')[gone]['abandoned_at']:.2f}"
+                    f" s) while this agent was {'searching' if self.phase == 'search' else 'hooking'}: retry together"
+                )
         if self.phase == "search":
             return self._update_search()
         return self._update_follow()
+
+    def terminate(self, new_status: Status) -> None:
+        # Tell partners this attempt ended without a hook (they may be waiting for this agent's plan or hook).
+        if (
+            new_status in (Status.FAILURE, Status.INVALID)
+            and self.robot is not None
+            and self.clock is not None
+        ):
+            if getattr(self, "phase", None) is not None:
+                self._publish(abandoned_at=float(self.clock.now))
 
     def _start_following(self, path: np.ndarray, gli_value: float, wait_for: str | None = None) -> None:
         """Follow ``path``; with ``wait_for``, only once that partner has hooked (the paths were checked

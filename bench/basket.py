@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import py_trees
+import yaml
 from py_trees.common import Status
 
 from behaviours.basket import Entangle, Scan
@@ -38,6 +39,7 @@ from skills.topology.hook_search import eigen_entanglement
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = REPO / "trees" / "basket_carry.yaml"
+HOOKER = REPO / "trees" / "basket_carry" / "hooker.yaml"
 AGENTS = ("left", "right")
 #: Entangle's default ``eigen_fallback`` (nodes in the subspace before sampling the full space too).
 FALLBACK_NODES = int(Entangle.INPUT_PORTS["eigen_fallback"].default_value)
@@ -66,6 +68,35 @@ def _leaf(cls: type, agent: str, world: World, clock: SimClock, **ports: object)
         rng=world.rng,
     )
     return node
+
+
+def tree_constants(tag: str, path: Path = HOOKER) -> dict:
+    """The constant ports (not blackboard references) a leaf ``tag`` gets in the demo's agent tree, so the
+    search section runs Entangle and Scan as the demo does (stand-off, hook margin, level hooks)."""
+
+    def find(node: object) -> dict | None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if key == tag and isinstance(value, dict):
+                    return value
+                found = find(value)
+                if found is not None:
+                    return found
+        elif isinstance(node, list):
+            for item in node:
+                found = find(item)
+                if found is not None:
+                    return found
+        return None
+
+    ports = find(yaml.safe_load(path.read_text()))
+    if ports is None:
+        raise ValueError(f"no {tag} leaf in {path}")
+    return {
+        key: value
+        for key, value in ports.items()
+        if key != "name" and not (isinstance(value, str) and value.startswith("{"))
+    }
 
 
 def _tick(nodes: list, world: World, clock: SimClock, max_time: float) -> list[Status]:
@@ -110,6 +141,7 @@ def search_episode(seed: int, eigen: dict, eigen_entry: float = 0.0) -> dict:
                 object_cloud="{/shared/cloud}",
                 edge_owner="{/shared/owner}",
                 grasp_pose=f"{{/{agent}/grasp}}",
+                **tree_constants("Scan"),
                 **team,
             )
             for agent in AGENTS
@@ -131,6 +163,7 @@ def search_episode(seed: int, eigen: dict, eigen_entry: float = 0.0) -> dict:
                 edge_owner="{/shared/owner}",
                 eigen=eigen,
                 eigen_entry=eigen_entry,
+                **tree_constants("Entangle"),
                 **team,
             )
             for agent in AGENTS

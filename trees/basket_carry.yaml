@@ -13,17 +13,23 @@ world:
   physics_hz: 120
   tick_hz: 20
   max_sim_time: 90
-  options: {solver_iterations: 100}
+  # Carried by both robots' arms (design §8 plus): each robot's arms give >= 8 % of the lifted basket's upward
+  # support (a one-robot carry gives < 2 %; measured 10-49 % over seeds 0-19), the basket tilts <= 15 deg
+  # (measured <= 12), and legs give <= 5 % of the contact impulse on it (they are posed kinematically, with no
+  # force limit; measured <= 3.5 %).
+  options: {solver_iterations: 100, min_robot_arm_share: 0.08, max_tilt_deg: 15.0, max_leg_force_share: 0.05}
 agents:
   left:
-    robot: {model: nao, base: [-0.70, -0.064, 0.0, 0.0], posture: crouch}
+    # A short shuffle while walking (hip swing 0.1 rad, 4 cm stride): the full swing (0.35 rad) kicks the
+    # carried basket with the shins.
+    robot: {model: nao, base: [-0.70, -0.064, 0.0, 0.0], posture: crouch, swing_amplitude: 0.1, stride: 0.04}
     tree: basket_carry/hooker.yaml
     blackboard:
       ready_arms: {LShoulderPitch: 0.4, LShoulderRoll: 1.25, LElbowYaw: 0.0, LElbowRoll: -0.05, LWristYaw: 0.0,
                    RShoulderPitch: 0.4, RShoulderRoll: -1.25, RElbowYaw: 0.0, RElbowRoll: 0.05, RWristYaw: 0.0}
       carry_goal: [1.2, 0.0]
   right:
-    robot: {model: nao, base: [0.70, 0.064, 0.0, 180.0], posture: crouch}
+    robot: {model: nao, base: [0.70, 0.064, 0.0, 180.0], posture: crouch, swing_amplitude: 0.1, stride: 0.04}  # the same
     tree: basket_carry/hooker.yaml
     blackboard:
       ready_arms: {LShoulderPitch: 0.4, LShoulderRoll: 1.25, LElbowYaw: 0.0, LElbowRoll: -0.05, LWristYaw: 0.0,

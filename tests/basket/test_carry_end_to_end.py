@@ -66,6 +66,14 @@ def test_basket_carry_meets_design_section_8_from_physics(kit):
     # Never dropped: whenever it is more than 2 cm up, a robot holds it (checked every tick).
     for index in np.flatnonzero(heights > 0.02):
         assert any(ticks[index]["touching"]), f"basket airborne and untouched at t={ticks[index]['t']:.2f}"
+    # Both robots' arms bear it (contact impulses on the lifted basket, every physics step): each robot's arms
+    # give >= 8 % of the upward support (one robot carrying alone gives < 2 %), the arms nearly all of it,
+    # legs (posed kinematically, no force limit) at most 5 % of the robots' contact impulse, tilt <= 15 deg.
+    criteria = final["criteria"]
+    assert criteria["basket_min_robot_arm_share"] >= 0.08
+    assert criteria["basket_arm_support_share"] >= 0.95
+    assert criteria["basket_leg_force_share"] <= 0.05
+    assert criteria["basket_max_tilt_deg"] <= 15.0
     # No robot-robot contact in any physics step (the scene counts them) or at any tick.
     assert final["criteria"]["robot_robot_contact_steps"] == 0
     assert not any(tick["robots_touch"] for tick in ticks)

@@ -129,3 +129,29 @@ def test_release_leaves_the_basket_on_the_ground(lifted):
     assert not any(world.contacts("basket", agent) for agent in AGENTS)  # let go
     for agent in AGENTS:  # and the arm is out of the hole
         assert virtual_linking(world.robots[agent].skeleton()["left_arm"], lifted["loop"]).number == 0
+
+
+def test_entangle_fails_with_the_reason_when_its_partner_gives_up(lifted):
+    """No deadlock: a partner whose Entangle failed waits at the retry's barrier and will never hook or plan,
+    so the agent still searching (or waiting for it to hook first) fails too, naming it, and both retry."""
+    harness = lifted["harness"]
+    leaves = [
+        harness.leaf(Entangle, agent, loop=lifted["loop"], max_nodes=100000, **_team_ports())
+        for agent in AGENTS
+    ]
+    for leaf in leaves:
+        leaf.tick_once()
+    assert [leaf.status for leaf in leaves] == [Status.RUNNING, Status.RUNNING]
+    harness.step_for(0.05)
+    leaves[1].stop(Status.FAILURE)  # as py_trees does when its update fails
+    team = py_trees.blackboard.Blackboard.get("/shared/team")
+    assert team["right"]["abandoned_at"] == pytest.approx(harness.clock.now)
+    with pytest.raises(RuntimeError, match="right gave up its entangling attempt"):
+        leaves[0].tick_once()
+    # A new attempt of the partner clears the flag: the next search does not fail on the old one.
+    harness.step_for(0.05)
+    retried = [harness.leaf(Entangle, agent, loop=lifted["loop"], **_team_ports()) for agent in AGENTS]
+    for leaf in retried:
+        leaf.tick_once()
+    assert [leaf.status for leaf in retried] == [Status.RUNNING, Status.RUNNING]
+    assert "abandoned_at" not in py_trees.blackboard.Blackboard.get("/shared/team")["right"]

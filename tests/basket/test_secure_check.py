@@ -7,7 +7,7 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from behaviours.basket import SecureCheck
+from behaviours.basket import SecureCheck, _HookFrame
 from bt.build import AgentContext
 
 
@@ -132,3 +132,21 @@ def test_a_lone_agent_waits_for_its_partner_then_fails():
     clock.now = 0.5
     with pytest.raises(RuntimeError, match="not secure: waiting"):
         node.tick_once()
+
+
+def test_hook_frame_measures_where_a_forearm_crosses_under_the_handle_and_its_gap():
+    """Entangle's level-hooks test reads the forearm's distance along the handle and its gap below it."""
+    frame = _HookFrame(handle_loop())
+    for side in (-1.0, 1.0):
+        along, gap = frame.hook(arm_chain(side, -side))
+        assert abs(along) == pytest.approx(0.089, abs=1e-3)
+        arch_height = 0.20 + 0.12 * np.sqrt(1.0 - (0.089 / 0.121) ** 2)  # the arch above x = 0.089
+        assert gap == pytest.approx(arch_height - 0.257, abs=2e-3)
+    lowered = arm_chain(-1.0, 1.0) - np.array([0.0, 0.0, 0.02])
+    assert frame.hook(lowered)[1] == pytest.approx(frame.hook(arm_chain(-1.0, 1.0))[1] + 0.02, abs=1e-6)
+    above = arm_chain(-1.0, 1.0) + np.array([0.0, 0.0, 0.06])  # the forearm over the arch: not a hook
+    assert frame.hook(above) is None
+    with pytest.raises(ValueError, match="horizontal"):
+        _HookFrame(
+            np.column_stack([np.cos(np.linspace(0, 6, 12)), np.sin(np.linspace(0, 6, 12)), np.zeros(12)])
+        )

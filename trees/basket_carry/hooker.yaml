@@ -13,6 +13,9 @@ Sequence:
         object_cloud: "{/shared/basket_cloud}"
         edge_owner: "{/shared/loop_edges}"
         grasp_pose: "{grasp_pose}"
+        # 0.20 m from the loop's middle (the prototype's 0.185 left the basket's end wall ~1 cm from the
+        # torso: a robot that lifted first levered the basket against its own torso and carried it alone)
+        stand_off: 0.20
     - Walk: {goal: "{grasp_pose}", speed: 0.1, team: "{/shared/team}", team_out: "{/shared/team}"}
     - Retry:
         attempts: 3
@@ -28,6 +31,13 @@ Sequence:
                 team_out: "{/shared/team}"
                 search_nodes: "{search_nodes}"
                 search_seconds: "{search_seconds}"
+                # The planned hooks clear Alg. 3's r_int by 3 mm: the arm counts as hooked within 0.02 rad of
+                # its final waypoint, and the measured chains fell ~1 mm short of the plans (SecureCheck failed
+                # 0.118 <= 0.119 m on 2 of 20 seeds without it).
+                hook_margin: 0.003
+                # Both forearms at the same gap below the handle (8 mm): the lifted basket hangs from the
+                # higher one, and with 1.5-2 cm difference one robot carried it alone (arm share < 3 %).
+                hook_height_tolerance: 0.008
     - SecureCheck: {loop: "{/shared/loop}", team: "{/shared/team}", team_out: "{/shared/team}", secure: "{/shared/secure}"}
     - Sync:
         barrier: lift
