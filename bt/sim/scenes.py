@@ -16,6 +16,7 @@ from bt.sim.camera import Camera
 from bt.sim.options import OptionSpec, resolve_options
 from bt.sim.robots.panda import CAMERA_VIEWS
 from bt.sim.transforms import matrix_to_pose, quaternion_yaw
+from skills.topology.entanglement import Manipulator, secure_entanglement, virtual_linking
 
 if TYPE_CHECKING:
     from bt.sim.robots.base import Robot
@@ -140,6 +141,11 @@ class BasketCarryScene(Scene):
             1.0,
             "largest share of the robots' contact impulse on the lifted basket that legs may give (1: unchecked)",
         ),
+        "require_secure_at_lift": OptionSpec(
+            bool,
+            False,
+            "fail unless Alg. 3 holds on the true arm chains and handle when the basket first leaves the ground",
+        ),
     }
     SIDEWAYS_OFFSET: ClassVar[float] = 0.064
     GRASP_DISTANCE: ClassVar[float] = 0.185
@@ -169,6 +175,7 @@ class BasketCarryScene(Scene):
         self._leg_contact_steps = 0
         self._contact_impulse = 0.0
         self._leg_impulse = 0.0
+        self._secure_at_lift: tuple[bool, str] | None = None
         self._start: np.ndarray | None = None
 
     def _basket_frame_pose(self, x: float, y: float, yaw_offset: float, *, nominal: bool) -> list[float]:
@@ -234,6 +241,8 @@ class BasketCarryScene(Scene):
         lift = float(transform[2, 3]) - self._rest_height
         if lift > self._max_lift:
             self._max_lift = lift
+        if self._secure_at_lift is None and lift > 0.01:
+            self._secure_at_lift = self._secure_on_ground_truth()
         lifted = lift >= self.options["lift_threshold"]
         if lifted:
             self._lifted = True
@@ -281,6 +290,31 @@ class BasketCarryScene(Scene):
             if p.getContactPoints(first, second, physicsClientId=client):
                 self._robot_contact_steps += 1
 
+    def _secure_on_ground_truth(self) -> tuple[bool, str]:
+        """Algorithm 3 (``secure_entanglement``) on the true hole and, per robot, its arm chain that is virtually
+        linked with it; (verdict, reason).
+
+        The hole is the handle's inner edge (its centre line moved the handle radius toward the loop's
+        centroid), closed straight across under the arch: the boundary an arm passes, as a scan sees it.
+        """
+        line = self.basket.handle_centerline()
+        inward = line.mean(axis=0) - line
+        inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+        loop = line + self.basket.geometry.handle_radius * inward
+        manipulators = []
+        for robot in self._robots:
+            chains = [
+                chain
+                for limb, chain in sorted(robot.skeleton().items())
+                if limb.endswith("_arm") and virtual_linking(chain, loop).number != 0
+            ]
+            if chains:
+                manipulators.append(Manipulator(chains[0], name=robot.name))
+        if not manipulators:
+            return False, "no arm through the handle"
+        verdict = secure_entanglement(manipulators, loop)
+        return bool(verdict.secure), str(verdict.reason)
+
     def criteria(self) -> dict[str, float | int | bool | str]:
         """Criteria measured from physics.
 
@@ -291,7 +325,8 @@ class BasketCarryScene(Scene):
         ``basket_leg_contact_steps`` counts lifted steps with a leg touching the basket (grazing touches
         included), ``basket_leg_force_share`` the share of the robots' normal contact impulse on the lifted
         basket (any direction) that came from legs: kinematically posed legs have no force limit, so a leg
-        that pushes or bears the basket shows here.
+        that pushes or bears the basket shows here. ``basket_secure_at_lift`` is Algorithm 3 on the true arm
+        chains and handle in the first step the basket is 1 cm up (False if it never rose), with its reason.
         """
         position = self._basket_position() if self._start is not None else np.zeros(3)
         start = self._start if self._start is not None else position
@@ -310,6 +345,10 @@ class BasketCarryScene(Scene):
             "basket_leg_force_share": (
                 round(self._leg_impulse / self._contact_impulse, 4) if self._contact_impulse > 0 else 0.0
             ),
+            "basket_secure_at_lift": bool(self._secure_at_lift and self._secure_at_lift[0]),
+            "basket_secure_at_lift_reason": self._secure_at_lift[1]
+            if self._secure_at_lift
+            else "never lifted",
         }
 
     def success(self) -> bool | None:
@@ -331,6 +370,8 @@ class BasketCarryScene(Scene):
             failed.append("basket_min_robot_arm_share")
         if self.criteria()["basket_leg_force_share"] > self.options["max_leg_force_share"]:
             failed.append("basket_leg_force_share")
+        if self.options["require_secure_at_lift"] and not (self._secure_at_lift and self._secure_at_lift[0]):
+            failed.append("basket_secure_at_lift")
         return failed
 
     def chase_view(self) -> tuple[np.ndarray, float, float, float]:

@@ -74,6 +74,8 @@ def test_basket_carry_meets_design_section_8_from_physics(kit):
     assert criteria["basket_arm_support_share"] >= 0.95
     assert criteria["basket_leg_force_share"] <= 0.05
     assert criteria["basket_max_tilt_deg"] <= 15.0
+    # and Alg. 3 itself holds on the true arm chains and the true hole when the basket first leaves the ground
+    assert criteria["basket_secure_at_lift"] is True, criteria["basket_secure_at_lift_reason"]
     # No robot-robot contact in any physics step (the scene counts them) or at any tick.
     assert final["criteria"]["robot_robot_contact_steps"] == 0
     assert not any(tick["robots_touch"] for tick in ticks)

@@ -238,3 +238,17 @@ def test_basket_criteria_detect_a_drop():
         world.step(240)
         criteria = world.criteria()
         assert criteria["basket_dropped"] and criteria["basket_lifted"] and world.success() is False
+
+
+def test_secure_at_lift_is_alg3_on_the_true_hole_when_the_basket_leaves_the_ground():
+    """Two forearms hooked the prototype's way are Alg. 3-secure at lift; here one robot's forearm alone is
+    not, and ``require_secure_at_lift`` makes that a failure."""
+    with World(scene="basket_carry", seed=3) as world:
+        _reference_carry(world)
+        criteria = world.criteria()
+        assert criteria["basket_secure_at_lift"] is True, criteria["basket_secure_at_lift_reason"]
+    with World(scene="basket_carry", seed=3, options={"require_secure_at_lift": True}) as world:
+        _reference_carry(world, hooking=(True, False))
+        criteria = world.criteria()
+        assert criteria["basket_lifted"] and criteria["basket_secure_at_lift"] is False
+        assert "basket_secure_at_lift" in world.failed_criteria()
