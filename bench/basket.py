@@ -230,6 +230,21 @@ def main() -> int:
         )
         for reason, count in sorted(summary.failures.items(), key=lambda kv: -kv[1]):
             print(f"  {count} x {reason}")
+        print("carry criteria over all episodes (the demo's limits: trees/basket_carry.yaml world.options)")
+        print(f"{'criterion':<30}{'min':>8}{'median':>8}{'max':>8}")
+        for key in (
+            "basket_min_robot_arm_share",
+            "basket_arm_support_share",
+            "basket_max_tilt_deg",
+            "basket_leg_force_share",
+            "basket_leg_contact_steps",
+            "basket_max_lift_m",
+        ):
+            values = [float(r["criteria"][key]) for r in rows if key in (r.get("criteria") or {})]
+            if values:
+                print(f"{key:<30}{min(values):>8.3f}{_median(values):>8.3f}{max(values):>8.3f}")
+        secure = [r["criteria"].get("basket_secure_at_lift") for r in rows if r.get("criteria")]
+        print(f"{'basket_secure_at_lift':<30}{sum(bool(v) for v in secure):>8d} of {len(secure)}")
         for row in rows:
             if not row["success"]:
                 print(f"  seed {row['seed']}: {row['failure']}; criteria {row['criteria']}")
