@@ -32,16 +32,20 @@ def complete_hidden_side(
 
     Two fixed cameras see the top and at most two flanks of an object on a table, so a top-down grasp
     often has no visible antipodal partner. For an object with a roughly round cross-section (the
-    banana, a lying bottle) the far surface opposite a visible flank point ``p`` with outward normal
-    ``n`` is near ``p - 2 r n``, with ``r`` half the object's height above the support. Only flank points
-    (normals within 45 degrees of horizontal) are mirrored. Returns the completed points and normals.
+    banana, a lying bottle) of radius ``r`` (half the object's height above the support), a visible
+    surface point ``p`` with outward normal ``n`` lies on a section whose axis passes through
+    ``p - r n``. Its hidden twin is the mirror image across the vertical plane through that axis:
+    ``p - 2 r n_h`` with ``n_h`` the horizontal part of ``n`` (not normalised), normal ``n`` with its
+    horizontal part reversed. Only flank points (normals within 45 degrees of horizontal) are mirrored.
+    Returns the completed points and normals.
     """
     radius = 0.5 * float(np.max(points[:, 2]) - support_height)
-    flank = np.abs(normals[:, 2]) < np.sqrt(0.5)
-    horizontal = normals[flank] * np.array([1.0, 1.0, 0.0])
-    horizontal /= np.maximum(np.linalg.norm(horizontal, axis=1, keepdims=True), 1e-12)
+    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    flank = np.abs(unit[:, 2]) < np.sqrt(0.5)
+    horizontal = unit[flank] * np.array([1.0, 1.0, 0.0])
     mirrored = points[flank] - 2.0 * radius * horizontal
-    return np.vstack([points, mirrored]), np.vstack([normals, -horizontal])
+    mirrored_normals = unit[flank] * np.array([-1.0, -1.0, 1.0])
+    return np.vstack([points, mirrored]), np.vstack([normals, mirrored_normals])
 
 
 class Grasp(_ArmLeaf, register=False):
@@ -76,6 +80,13 @@ class Grasp(_ArmLeaf, register=False):
             required=False,
             default_value=True,
             description="when the visible cloud has no antipodal grasp, mirror the flanks (round objects)",
+        ),
+        "max_off_centre": PortInformation(
+            float,
+            required=False,
+            default_value=0.04,
+            description="horizontal distance (m) from the object's centroid within which a visible grasp "
+            "counts as near the middle; without one the hidden side is completed and sampled too",
         ),
         "perceive_s": PortInformation(
             float,
@@ -189,13 +200,30 @@ class Grasp(_ArmLeaf, register=False):
         candidates = sample_antipodal_grasps(
             cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
         )
-        if not candidates and self.get_input("complete_hidden_side"):
-            cloud, normal = complete_hidden_side(cloud, normal, support)
-            candidates = sample_antipodal_grasps(
-                cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
-            )
-        q_now = arm_q(self.robot)
         centroid = np.mean(np.vstack(clouds), axis=0)
+
+        def off_centre(candidate: GraspCandidate) -> float:
+            return float(np.linalg.norm(candidate.transform_grasp_to_world[:2, 3] - centroid[:2]))
+
+        # Two fixed cameras often see a long object's flanks only near its ends, so the visible cloud may
+        # hold antipodal pairs only there. A grasp near an end lets the object swing out in the fingers
+        # and puts most of it far from the hand; complete the hidden side when no pair is near the middle.
+        near_middle = self.get_input("max_off_centre")
+        if self.get_input("complete_hidden_side") and not any(
+            off_centre(c) <= near_middle for c in candidates
+        ):
+            completed, completed_normals = complete_hidden_side(cloud, normal, support)
+            candidates = candidates + sample_antipodal_grasps(
+                completed,
+                self.rng,
+                normals=completed_normals,
+                support_height=support,
+                friction_coefficient=mu,
+            )
+        # Rank by score, then by how far the grasp is from the middle of the object (an end grasp lets a long
+        # object swing and slip); the arm's turn is added once the IK solution is known.
+        candidates.sort(key=lambda c: c.score - 3.0 * off_centre(c), reverse=True)
+        q_now = arm_q(self.robot)
         distance = self.get_input("pregrasp_distance")
         best: tuple[float, GraspCandidate, np.ndarray] | None = None
         for candidate in candidates[:12]:
@@ -216,10 +244,10 @@ class Grasp(_ArmLeaf, register=False):
             inside = np.all(above.q >= self.model.lower + 0.05) and np.all(above.q <= self.model.upper - 0.05)
             if not (above.success and inside):
                 continue
-            # Rank by score, then by how far the grasp is from the middle of the object (an end grasp lets
-            # a long object swing and slip) and how far the arm must turn (both closing directions work).
-            off_centre = float(np.linalg.norm(transform[:2, 3] - centroid[:2]))
-            merit = candidate.score - 3.0 * off_centre - 0.02 * float(np.linalg.norm(above.q - q_now))
+            # Both closing directions work: prefer the one the arm turns less for.
+            merit = (
+                candidate.score - 3.0 * off_centre(candidate) - 0.02 * float(np.linalg.norm(above.q - q_now))
+            )
             if best is None or merit > best[0]:
                 best = (merit, candidate, above.q)
         if best is None:

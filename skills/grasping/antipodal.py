@@ -17,7 +17,9 @@
    object's middle resist gravity torques). Grasps are returned sorted by score.
 
 Grasp frame (Panda ``panda_grasptarget`` convention): z = approach (palm to fingertips), y = closing axis,
-x = y cross z; origin at the midpoint of the contacts.
+x = y cross z; origin at the midpoint of the contacts, or up to ``tip_beyond_centre -
+min_tip_beyond_contacts`` behind it along the approach where the fingertips would otherwise dip under the
+support plane.
 """
 
 from __future__ import annotations
@@ -182,16 +184,34 @@ def _lowest_points(
     sin_t: np.ndarray,
     gripper: GripperGeometry,
 ) -> np.ndarray:
-    """World z (m) of the lowest gripper-box corner for every approach angle."""
+    """World z (m) of the lowest corner of the open fingers and of the palm for every approach angle.
+
+    Fingers (open to ``max_width``) and palm are separate boxes: the palm is much wider along the closing
+    axis but sits ``finger_depth`` higher, so one box of the palm's width at the fingertips' depth would
+    reject every grasp whose closing axis is tilted by more than a degree or two near the support.
+    """
     tip = gripper.tip_beyond_centre
-    half_y = max(gripper.max_width / 2 + gripper.finger_thickness, gripper.palm_half_extents[1])
-    half_x = max(gripper.finger_width / 2, gripper.palm_half_extents[0])
-    z_lo = tip - gripper.finger_depth - gripper.palm_depth
     approach_z = cos_t * base[2] + sin_t * side[2]
     x_z = cos_t * side[2] - sin_t * base[2]
-    lowest = (
-        -half_y * abs(closing[2]) - half_x * np.abs(x_z) + np.minimum(z_lo * approach_z, tip * approach_z)
+
+    def lowest_of_box(half_x: float, half_y: float, z_low: float, z_high: float) -> np.ndarray:
+        return (
+            -half_y * abs(closing[2])
+            - half_x * np.abs(x_z)
+            + np.minimum(z_low * approach_z, z_high * approach_z)
+        )
+
+    finger_top = tip - gripper.finger_depth
+    fingers = lowest_of_box(
+        gripper.finger_width / 2, gripper.max_width / 2 + gripper.finger_thickness, finger_top, tip
     )
+    palm = lowest_of_box(
+        gripper.palm_half_extents[0],
+        gripper.palm_half_extents[1],
+        finger_top - gripper.palm_depth,
+        finger_top,
+    )
+    lowest = np.minimum(fingers, palm)
     return centre[2] + lowest
 
 
@@ -211,6 +231,7 @@ def sample_antipodal_grasps(
     max_grasps: int = 50,
     viewpoint: np.ndarray | None = None,
     approach_clearance: float = 0.006,
+    min_tip_beyond_contacts: float = 0.003,
 ) -> list[Grasp]:
     """Force-closure two-finger grasps on an object point cloud, best first.
 
@@ -230,6 +251,9 @@ def sample_antipodal_grasps(
         viewpoint: Camera position for normal orientation when ``normals`` is None.
         approach_clearance: Opening the fingers need beyond the contact distance to slide over the object
             (m); contact distances are at most ``gripper.max_width - approach_clearance``.
+        min_tip_beyond_contacts: Least finger pad (m) left beyond the contacts along the approach when the
+            grasp frame is backed off from the contact midpoint to keep the fingertips above the support
+            (at most ``gripper.tip_beyond_centre``, the nominal depth, is used).
 
     Returns:
         Grasps sorted by decreasing score (possibly empty).
@@ -242,6 +266,8 @@ def sample_antipodal_grasps(
         raise ValueError(f"points must have shape (n >= 16, 3), got {points.shape}")
     if friction_coefficient <= 0:
         raise ValueError(f"friction_coefficient must be > 0, got {friction_coefficient}")
+    if min_tip_beyond_contacts < 0:
+        raise ValueError(f"min_tip_beyond_contacts must be >= 0 m, got {min_tip_beyond_contacts}")
     gripper = gripper or GripperGeometry()
     if not 0 <= min_width < gripper.max_width - approach_clearance:
         raise ValueError("min_width must be in [0, gripper.max_width - approach_clearance)")
@@ -312,17 +338,32 @@ def sample_antipodal_grasps(
         # In the frame with approach a = cos(t) base + sin(t) side, x = closing x a = cos(t) side - sin(t) base.
         z = cos_t[:, None] * u + sin_t[:, None] * v
         x = cos_t[:, None] * v - sin_t[:, None] * u
-        free = ~_collides_many(x, y[None, :], z, width, gripper)
+        # Back-off of the grasp frame along -approach (m): the contacts may sit anywhere on the pads, so when
+        # the fingertips would dip under the support the hand stops short, keeping `min_tip_beyond_contacts`
+        # of pad beyond the contacts (a cylinder lying on a table is then held at its widest section).
+        back_off = np.zeros(len(cos_t))
         if support_height is not None:
-            free &= (
-                _lowest_points(centre, closing, base, side, cos_t, sin_t, gripper)
-                >= support_height + support_clearance
+            shortfall = (
+                support_height
+                + support_clearance
+                - _lowest_points(centre, closing, base, side, cos_t, sin_t, gripper)
             )
+            rise_per_metre = -(cos_t * base[2] + sin_t * side[2])  # world z gained per metre of back-off
+            can_rise = rise_per_metre > 1e-6
+            back_off = np.where(
+                shortfall <= 0,
+                0.0,
+                np.where(can_rise, shortfall / np.where(can_rise, rise_per_metre, 1.0), np.inf),
+            )
+        max_back_off = max(gripper.tip_beyond_centre - min_tip_beyond_contacts, 0.0)
+        reachable = back_off <= max_back_off
+        back_off = np.where(reachable, back_off, 0.0)
+        free = reachable & ~_collides_many(x, y[None, :], z + back_off[:, None], width, gripper)
         if not np.any(free):
             continue
         k = int(np.argmax(free))
         approach = cos_t[k] * base + sin_t[k] * side
-        T = _grasp_frame(centre, closing, approach)
+        T = _grasp_frame(centre - back_off[k] * approach, closing, approach)
         friction_margin = 1.0 - angle / cone
         alignment = 0.5 * (1.0 + float(approach @ preferred))
         centrality = 1.0 - min(1.0, float(np.linalg.norm(centre - centroid)) / extent)

@@ -1,4 +1,4 @@
-"""The shipped pick-and-place scenario on its fixed seed: design §8 measured from physics."""
+"""The shipped pick-and-place scenario on a fixed seed: design §8 measured from physics."""
 
 from __future__ import annotations
 
@@ -10,9 +10,13 @@ from bt.spec import Loader
 
 from .conftest import SCENARIO
 
+#: A seed on which a sphere crosses the carry to the tray (on the shipped seed 1 the tree evades but, since
+#: Grasp holds the banana nearer its middle, no longer plans again; the bench counts both per seed).
+SEED = 12
+
 
 def test_banana_ends_resting_in_the_tray_without_touching_a_sphere():
-    scenario = Loader(default_registry()).load_scenario(str(SCENARIO))
+    scenario = Loader(default_registry()).load_scenario(str(SCENARIO), overrides=[f"world.seed={SEED}"])
     ran: set[str] = set()
     contact_ticks: list[float] = []
     banana: list[np.ndarray] = []
@@ -39,5 +43,5 @@ def test_banana_ends_resting_in_the_tray_without_touching_a_sphere():
     assert np.all(np.abs(final[:2] - tray_centre) < 0.12) and final[2] < 0.06
     assert np.linalg.norm(banana[-1] - banana[-5]) < 1e-3  # at rest over the last four ticks (0.2 s)
     assert max(b[2] for b in banana) > 0.25  # it was carried, not pushed
-    # This seed's red sphere crosses the route: the tree had to evade and plan again.
+    # On this seed a sphere crosses the route to the tray: the tree had to evade and plan again.
     assert {"Evade", "replan"} <= ran, ran

@@ -143,3 +143,55 @@ def test_too_wide_object_has_no_grasp_and_bad_input_raises() -> None:
         np.array([[0, 0, 0], [0.05, 0, 0]]), np.array([[1.0, 0, 0], [-1.0, 0, 0]]), MU
     )
     assert is_force_closure(np.array([[0, 0, 0], [0.05, 0, 0]]), np.array([[-1.0, 0, 0], [1.0, 0, 0]]), MU)
+
+
+def test_a_lying_cylinder_is_held_at_its_widest_section_with_the_fingertips_above_the_support() -> None:
+    """A 36 mm cylinder on a table: the contacts are at its equator, 18 mm up, and the fingertips reach
+    10 mm past the grasp frame. The support estimate is 5 mm high (the lowest visible points of a round
+    object are above the table), so the frame must stop short of the contact midpoint."""
+    rng = np.random.default_rng(8)
+    radius, support = 0.018, 0.005
+    starts, ends = np.array([[-0.08, 0.0, radius]]), np.array([[0.08, 0.0, radius]])
+    points = sample_capsule_union(starts, ends, radius, 4000, rng)
+    normals = points - np.column_stack(
+        [np.clip(points[:, 0], -0.08, 0.08), np.zeros(len(points)), np.full(len(points), radius)]
+    )
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    clearance, min_tip = 0.005, 0.003
+    grasps = sample_antipodal_grasps(
+        points,
+        rng,
+        normals=normals,
+        friction_coefficient=0.8,
+        support_height=support,
+        support_clearance=clearance,
+        min_tip_beyond_contacts=min_tip,
+    )
+    gripper = GripperGeometry()
+    middle = [g for g in grasps if abs(g.transform_grasp_to_world[0, 3]) < 0.03]
+    assert len(middle) >= 3
+    for grasp in grasps:
+        transform = grasp.transform_grasp_to_world
+        # Contacts on the pads: between the pad's top and `min_tip` short of the fingertip (grasp frame z).
+        depth = (grasp.contacts - transform[:3, 3]) @ transform[:3, 2]
+        assert np.all(depth <= gripper.tip_beyond_centre - min_tip + 1e-9)
+        assert np.all(depth >= gripper.tip_beyond_centre - gripper.finger_depth)
+        # Every corner of the open fingers stays above the support plus the clearance.
+        corners = np.array(
+            [
+                [sx * gripper.finger_width / 2, sy * (gripper.max_width / 2 + gripper.finger_thickness), z]
+                for sx in (-1, 1)
+                for sy in (-1, 1)
+                for z in (gripper.tip_beyond_centre - gripper.finger_depth, gripper.tip_beyond_centre)
+            ]
+        )
+        world_z = (corners @ transform[:3, :3].T + transform[:3, 3])[:, 2]
+        assert world_z.min() >= support + clearance - 1e-9
+    # Top-down grasps across the middle close near the equator: the frame was backed off above the contacts.
+    top_down = [g for g in middle if g.approach @ np.array([0.0, 0.0, -1.0]) > 0.95]
+    assert top_down
+    for grasp in top_down:
+        assert abs(np.mean(grasp.contacts[:, 2]) - radius) < 0.006
+        assert grasp.transform_grasp_to_world[2, 3] > np.mean(grasp.contacts[:, 2]) + 1e-4
+    with pytest.raises(ValueError):
+        sample_antipodal_grasps(points, rng, min_tip_beyond_contacts=-0.001)
