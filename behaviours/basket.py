@@ -569,6 +569,11 @@ class Entangle(_TeamLeaf, register=False):
     them. Both only change the expansion order; the goal stays Alg. 3 on real chains. With ``agents`` = 1
     the plateau ends the search. ``eigen`` (a dict of :meth:`EigenEntanglement.as_dict`) makes the search
     sample in the eigen-entanglement subspace (full space too after ``eigen_fallback`` nodes).
+
+    With ``hook_height_tolerance`` the ending node's forearm and the partner's plan must also sit at about the
+    same gap below the handle (:meth:`_hooks_level`), so that both arms bear the lifted object. When a
+    partner's attempt ends without a hook (it publishes ``abandoned_at``; it then waits at the retry's barrier),
+    this attempt fails with that reason instead of waiting for the partner's plan or hook forever.
     """
 
     INPUT_PORTS = {
