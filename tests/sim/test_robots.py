@@ -217,3 +217,39 @@ def test_position_motors_settle_in_the_same_sim_time_at_any_physics_rate():
     assert 0.1 < reference[1] < 0.2 and reference[2] < 0.3
     for rate in (120.0, 80.0):
         np.testing.assert_allclose(_settling_times(rate), reference, rtol=0.2)
+
+
+def test_panda_fingers_stay_symmetric_when_the_hand_swings_a_held_box():
+    """The finger coupling: a held box does not slide the fingers sideways as the arm accelerates.
+
+    Uncoupled force-limited fingers let the box and both fingers slide together to a finger limit (~30 mm
+    apart from symmetric in this swing); the Franka Hand's single drive keeps both openings equal.
+    """
+    with World(scene="empty", seed=0) as world:
+        arm = world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
+        world.ready()
+        client = world.client
+        grasp = arm.transform_end_effector_to_world()[:3, 3]
+        half_width = 0.015  # along the fingers' closing axis (world y at the home pose)
+        shape = p.createCollisionShape(
+            p.GEOM_BOX, halfExtents=[0.015, half_width, 0.03], physicsClientId=client
+        )
+        box = p.createMultiBody(0.12, shape, basePosition=grasp.tolist(), physicsClientId=client)
+        p.changeDynamics(box, -1, lateralFriction=0.9, physicsClientId=client)
+        arm.close_gripper()
+        world.step(240)
+        asymmetry = []
+        for step in range(480):  # joint 1 reverses every 0.25 s: the hand swings sideways at ~1.2 m/s
+            arm.set_joint_velocity_targets({"panda_joint1": 1.5 * np.sign(np.sin(2 * np.pi * step / 120))})
+            world.step(1)
+            left, right = arm.joint_positions(["panda_finger_joint1", "panda_finger_joint2"])
+            asymmetry.append(left - right)
+        assert np.max(np.abs(asymmetry)) < 3e-3
+        assert arm.gripper_width() == pytest.approx(2 * half_width, abs=3e-3)  # still holding the box
+        box_in_hand = p.getBasePositionAndOrientation(box, physicsClientId=client)[0]
+        assert np.linalg.norm(np.subtract(box_in_hand, arm.transform_end_effector_to_world()[:3, 3])) < 0.03
+
+
+def test_panda_refuses_a_grasping_force_above_the_franka_hands_continuous_force():
+    with World(scene="empty", seed=0) as world, pytest.raises(ValueError, match="continuous force"):
+        world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0], "gripper_force": 100.0})

@@ -1,4 +1,10 @@
-"""Franka Emika Panda from pybullet_data with a force-limited parallel gripper."""
+"""Franka Emika Panda from pybullet_data with a force-limited parallel gripper.
+
+The Franka Hand drives both fingers off one motor through a rack, so they always move symmetrically. The
+URDF has two independent prismatic joints; a ``JOINT_GEAR`` constraint (gear ratio -1) couples them here.
+Without it, two force-saturated finger motors leave the held object free to slide sideways between the
+finger limits at every acceleration of the arm (38 mm of travel with a held banana).
+"""
 
 from __future__ import annotations
 
@@ -6,6 +12,7 @@ import os
 from typing import ClassVar
 
 import numpy as np
+import pybullet as p
 import pybullet_data
 
 from bt.sim.camera import Camera
@@ -16,6 +23,8 @@ ARM_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 FINGER_JOINTS = ["panda_finger_joint1", "panda_finger_joint2"]
 HOME_POSITIONS = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 MAX_GRIPPER_WIDTH = 0.08
+#: Franka Hand's continuous grasping force (N, datasheet; 140 N is the short-term maximum).
+FRANKA_CONTINUOUS_GRASP_FORCE = 70.0
 #: The arm's two views in its base frame: (eye, target) in m. The pick_and_place scene uses the same.
 CAMERA_VIEWS = {
     "scene": ((1.6, 0.05, 1.15), (0.45, 0.05, 0.2)),
@@ -34,7 +43,14 @@ class Panda(Robot):
     FIXED_BASE: ClassVar[bool] = True
     END_EFFECTOR: ClassVar[str] = "panda_grasptarget"
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
-        "gripper_force": OptionSpec(float, 40.0, "force limit of each finger (N)"),
+        "gripper_force": OptionSpec(
+            float,
+            40.0,
+            f"grasping force: force limit of each finger (N, <= {FRANKA_CONTINUOUS_GRASP_FORCE:g})",
+        ),
+        "finger_coupling_force": OptionSpec(
+            float, 100.0, "largest force the finger coupling (the hand's rack) transmits between fingers (N)"
+        ),
         "home": OptionSpec(list, HOME_POSITIONS, "initial arm joint positions panda_joint1..7 (rad)"),
         "camera_size": OptionSpec(list, [320, 240], "scene/side camera image size [width, height] (px)"),
     }
@@ -50,12 +66,18 @@ class Panda(Robot):
         home = self.options["home"]
         if len(home) != 7:
             raise ValueError(f"robot {name!r}: option 'home' needs 7 joint positions, got {len(home)}")
-        if self.options["gripper_force"] <= 0:
-            raise ValueError(f"robot {name!r}: gripper_force must be > 0")
+        if not (0 < self.options["gripper_force"] <= FRANKA_CONTINUOUS_GRASP_FORCE):
+            raise ValueError(
+                f"robot {name!r}: gripper_force must be in (0, {FRANKA_CONTINUOUS_GRASP_FORCE:g}] N "
+                f"(the Franka Hand's continuous force), got {self.options['gripper_force']}"
+            )
+        if self.options["finger_coupling_force"] <= 0:
+            raise ValueError(f"robot {name!r}: finger_coupling_force must be > 0 N")
         self.arm_joints = list(ARM_JOINTS)
         self.reset_joint_positions(dict(zip(ARM_JOINTS, home, strict=True)))
         self.reset_joint_positions(dict.fromkeys(FINGER_JOINTS, MAX_GRIPPER_WIDTH / 2))
         self._gripper_target = MAX_GRIPPER_WIDTH
+        self.finger_coupling = self._couple_fingers(self.options["finger_coupling_force"])
         width, height = (int(v) for v in self.options["camera_size"])
         transform = self.transform_base_to_world()
         for camera_name, (eye, target) in CAMERA_VIEWS.items():
@@ -77,6 +99,29 @@ class Panda(Robot):
         return os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
 
     # ---------------------------------------------------------------- gripper
+    def _couple_fingers(self, max_force: float) -> int:
+        """Gear the two finger joints together (equal openings); return the pybullet constraint id.
+
+        The gear row keeps ``v1 - v2 = 0`` for the finger joint velocities (both joints open positively)
+        and, with the error reduction, pulls ``q1 - q2`` back to 0 (erp 0.1 per step).
+        """
+        left, right = (self.joint(n).index for n in FINGER_JOINTS)
+        constraint = p.createConstraint(
+            self.body_id,
+            left,
+            self.body_id,
+            right,
+            jointType=p.JOINT_GEAR,
+            jointAxis=[0, 1, 0],
+            parentFramePosition=[0, 0, 0],
+            childFramePosition=[0, 0, 0],
+            physicsClientId=self._client,
+        )
+        p.changeConstraint(
+            constraint, gearRatio=-1, erp=0.1, maxForce=max_force, physicsClientId=self._client
+        )
+        return constraint
+
     def set_gripper_width(self, width: float, force: float | None = None) -> None:
         """Drive both fingers toward an opening of ``width`` (m, 0–0.08) with a finger force cap (N)."""
         if not (0.0 <= width <= MAX_GRIPPER_WIDTH):
