@@ -37,6 +37,29 @@ def _spheres(centres_world: np.ndarray, radii: np.ndarray | float) -> tuple[np.n
     return centres, r
 
 
+def _points_in_ee_frame(
+    model: ArmModel, q: np.ndarray, points_ee: np.ndarray, radii: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World positions (b, 3), radii (b,) and translational Jacobians (b, 3, nq) of points fixed in the EE frame.
+
+    ``d p / d q = J_v + J_w x (p - p_ee)`` with the world-aligned end-effector Jacobian.
+    """
+    points_ee = np.atleast_2d(np.asarray(points_ee, float))
+    if points_ee.shape[-1] != 3:
+        raise ValueError(f"held-object centres must have shape (b, 3), got {points_ee.shape}")
+    r = np.broadcast_to(np.asarray(radii, float), (len(points_ee),)).copy()
+    if np.any(r < 0):
+        raise ValueError("held-object radii must be >= 0 m")
+    transform = model.transform_ee_to_world(q)
+    offsets = points_ee @ transform[:3, :3].T  # (b, 3) from the EE origin, world axes
+    jacobian = model.ee_jacobian_world(q)  # (6, nq): linear; angular
+    angular = jacobian[3:].T  # (nq, 3)
+    jacobians = jacobian[:3][None, :, :] + np.cross(angular[None, :, :], offsets[:, None, :]).transpose(
+        0, 2, 1
+    )
+    return transform[:3, 3] + offsets, r, jacobians
+
+
 @dataclass
 class RepulsiveCost:
     """Barrier cost on link-to-sphere clearance.
@@ -52,13 +75,29 @@ class RepulsiveCost:
     min_clearance: float = 0.005
 
     def value_and_gradient(
-        self, model: ArmModel, q: np.ndarray, centres_world: np.ndarray, radii: np.ndarray | float
+        self,
+        model: ArmModel,
+        q: np.ndarray,
+        centres_world: np.ndarray,
+        radii: np.ndarray | float,
+        *,
+        held_centres_ee: np.ndarray | None = None,
+        held_radii: np.ndarray | float = 0.0,
     ) -> tuple[float, np.ndarray]:
-        """Cost (dimensionless, 1/m^2) and its gradient with respect to q (per rad)."""
+        """Cost (dimensionless, 1/m^2) and its gradient with respect to q (per rad).
+
+        ``held_centres_ee`` (b, 3) are balls fixed in the end-effector frame (m; a held object's extent) with
+        radii ``held_radii`` (m); they are repelled like skeleton points.
+        """
         if self.influence_distance <= 0:
             raise ValueError("influence_distance must be > 0 m")
         centres, r = _spheres(centres_world, radii)
         points, link_radii, jacobians = model.skeleton_points_with_jacobians(q, self.spacing)
+        if held_centres_ee is not None and len(held_centres_ee):
+            held_points, held_r, held_jacobians = _points_in_ee_frame(model, q, held_centres_ee, held_radii)
+            points = np.vstack([points, held_points])
+            link_radii = np.concatenate([link_radii, held_r])
+            jacobians = np.concatenate([jacobians, held_jacobians])
         diff = points[:, None, :] - centres[None, :, :]
         dist = np.linalg.norm(diff, axis=2)
         clearance = np.maximum(dist - r[None, :] - link_radii[:, None], self.min_clearance)

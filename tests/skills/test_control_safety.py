@@ -96,3 +96,37 @@ def test_end_effector_ball_and_validation(links) -> None:
         check_danger(starts, ends[:-1], centre[None], 0.05)
     with pytest.raises(ValueError):
         check_danger(starts, ends, centre[None], 0.05, np.zeros((2, 3)))
+
+
+def test_repulsive_cost_repels_a_held_object_with_the_exact_gradient() -> None:
+    """Balls fixed in the hand frame (a held object's extent) count in the barrier, and its gradient
+    matches central differences (the points' Jacobian is J_v + J_w x offset)."""
+    from skills.control.nullspace import RepulsiveCost
+
+    model = ArmModel(URDF)
+    held = np.array([[0.0, 0.0, 0.0], [0.06, 0.0, 0.0], [0.12, 0.0, 0.0]])  # along the hand's x axis
+    held_radii = np.array([0.04, 0.04, 0.04])
+    far_end = (
+        model.transform_ee_to_world(Q_HOME)[:3, :3] @ held[2] + model.transform_ee_to_world(Q_HOME)[:3, 3]
+    )
+    sphere = far_end + np.array([0.0, 0.0, -0.12])  # below the far end, 16 cm from the hand
+    cost = RepulsiveCost(influence_distance=0.1)
+    bare, _ = cost.value_and_gradient(model, Q_HOME, sphere[None], 0.03)
+    value, gradient = cost.value_and_gradient(
+        model, Q_HOME, sphere[None], 0.03, held_centres_ee=held, held_radii=held_radii
+    )
+    assert bare == 0.0 and value > 0.0  # only the held object is within the influence distance
+    step = 1e-6
+    numeric = np.array(
+        [
+            (
+                cost.value_and_gradient(model, Q_HOME + step * e, sphere[None], 0.03, held_centres_ee=held,
+                                        held_radii=held_radii)[0]
+                - cost.value_and_gradient(model, Q_HOME - step * e, sphere[None], 0.03, held_centres_ee=held,
+                                          held_radii=held_radii)[0]
+            )
+            / (2 * step)
+            for e in np.eye(7)
+        ]
+    )  # fmt: skip
+    np.testing.assert_allclose(gradient, numeric, rtol=1e-4, atol=1e-6 * np.max(np.abs(numeric)))
