@@ -8,7 +8,8 @@ real arm), so planning checks configurations on the arm's pinocchio skeleton ins
   (``World.static_boxes``, plus a slab for the ground) -- the known layout of the cell, like a CAD model
   of a real one; a tree may give its own map instead (``boxes_from_workcell``);
 * the spheres as the ``Track`` leaf estimated them from the cameras, inflated by a margin;
-* a ball around the grasp frame standing in for the object held in the gripper.
+* a ball around the grasp frame for the fingers and the object held in the gripper, plus the balls of the
+  held object's extent when ``Grasp`` measured it (a long object reaches beyond that ball).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from behaviours.pick_place.common import HeldExtent
 from skills.control.model import ArmModel
 from skills.planning.collision import ArmCollisionChecker, Box
 
@@ -68,9 +70,25 @@ def boxes_from_world(world: Any) -> list[Box]:
 
 @dataclass
 class HeldObject:
-    """A ball (m) around the grasp frame that stands in for the object in the gripper."""
+    """The object in the gripper: a ball (m) around the grasp frame, plus its measured extent if known.
+
+    Attributes:
+        radius: Ball at the grasp frame (m): the fingers and an object of unknown extent.
+        extent: Balls covering the object in the grasp frame (``Grasp``'s ``held_object``), or None.
+    """
 
     radius: float = 0.075
+    extent: HeldExtent | None = None
+
+    def balls_ee(self) -> HeldExtent:
+        """All balls in the grasp frame: the ball at the frame first, then the extent's."""
+        hand = HeldExtent.ball(self.radius)
+        if self.extent is None:
+            return hand
+        return HeldExtent(
+            np.vstack([hand.centres_ee, self.extent.centres_ee]),
+            np.concatenate([hand.radii, self.extent.radii]),
+        )
 
 
 class WorkcellChecker:
@@ -108,20 +126,25 @@ class WorkcellChecker:
             model, self.boxes, [(c, float(r)) for c, r in zip(centres, radii, strict=True)], padding=padding
         )
         self.held = held
-        self._grasp_slot = model.skeleton_frame_names.index(model.end_effector_frame)
+        self._held_balls = None if held is None else held.balls_ee()
         self.calls = 0
 
-    def _held_free(self, grasp_positions: np.ndarray) -> np.ndarray:
-        """(m,) True where a held-object ball at each (m, 3) grasp position touches nothing."""
-        assert self.held is not None
-        radius = self.held.radius
-        free = np.ones(len(grasp_positions), dtype=bool)
+    def _held_free(self, qs: np.ndarray) -> np.ndarray:
+        """(m,) True where the held object's balls at each of the (m, 7) configurations touch nothing."""
+        assert self._held_balls is not None
+        balls = self._held_balls
+        centres = np.array(
+            [balls.centres_world(self.model.transform_ee_to_world(q)) for q in qs]
+        )  # (m, b, 3)
+        flat = centres.reshape(-1, 3)
+        radii = np.tile(balls.radii, len(qs))
+        free = np.ones(len(flat), dtype=bool)
         for box in self.boxes:
-            free &= box.distance(grasp_positions) > radius
+            free &= box.distance(flat) > radii
         if len(self.sphere_centres):
-            d = np.linalg.norm(grasp_positions[:, None, :] - self.sphere_centres[None, :, :], axis=2)
-            free &= np.all(d > self.sphere_radii[None, :] + radius, axis=1)
-        return free
+            d = np.linalg.norm(flat[:, None, :] - self.sphere_centres[None, :, :], axis=2)
+            free &= np.all(d > self.sphere_radii[None, :] + radii[:, None], axis=1)
+        return np.all(free.reshape(len(qs), -1), axis=1)
 
     def is_free(self, q: np.ndarray) -> bool:
         """True if ``q`` (rad) is within the limits and collision-free."""
@@ -130,8 +153,7 @@ class WorkcellChecker:
             return False
         if self.held is None:
             return True
-        grasp = self.model.skeleton_frame_positions(np.asarray(q, float))[self._grasp_slot]
-        return bool(self._held_free(grasp[None, :])[0])
+        return bool(self._held_free(np.asarray(q, float)[None, :])[0])
 
     def is_free_batch(self, qs: np.ndarray) -> np.ndarray:
         """Vectorised ``is_free`` over (m, 7) configurations."""
@@ -140,8 +162,9 @@ class WorkcellChecker:
         free = self.arm.is_free_batch(qs)
         if self.held is None or not np.any(free):
             return free
-        grasp = np.array([self.model.skeleton_frame_positions(q)[self._grasp_slot] for q in qs])
-        return free & self._held_free(grasp)
+        checked = np.flatnonzero(free)
+        free[checked] = self._held_free(qs[checked])
+        return free
 
     def clearance(self, q: np.ndarray) -> float:
         """Smallest link-surface distance (m) to any obstacle at ``q`` (negative inside)."""

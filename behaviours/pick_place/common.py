@@ -169,3 +169,63 @@ class SphereEstimates:
 
     def __len__(self) -> int:
         return len(self.names)
+
+
+@dataclass(frozen=True)
+class HeldExtent:
+    """Balls covering the object in the gripper, in the grasp frame (``panda_grasptarget``) -- what ``Grasp``
+    writes from the object's point cloud (``skills.grasping.extent.covering_balls``).
+
+    Attributes:
+        centres_ee: (k, 3) ball centres (m) in the grasp frame.
+        radii: (k,) radii (m).
+    """
+
+    centres_ee: np.ndarray
+    radii: np.ndarray
+
+    @classmethod
+    def ball(cls, radius: float) -> HeldExtent:
+        """One ball of ``radius`` (m) at the grasp frame: the stand-in when the object's extent is unknown."""
+        if radius <= 0:
+            raise ValueError(f"a held-object ball needs a radius > 0 m, got {radius}")
+        return cls(np.zeros((1, 3)), np.array([float(radius)]))
+
+    @classmethod
+    def from_blackboard(cls, value: Any) -> HeldExtent:
+        """Parse ``{"centres_ee": [[x, y, z], ...], "radii": [...]}`` (m).
+
+        Raises:
+            ValueError: A malformed entry.
+        """
+        if not isinstance(value, dict) or "centres_ee" not in value or "radii" not in value:
+            raise ValueError("a held-object extent must be a dict with 'centres_ee' and 'radii'")
+        centres = np.asarray(value["centres_ee"], float)
+        radii = np.asarray(value["radii"], float).reshape(-1)
+        if centres.ndim != 2 or centres.shape[1] != 3 or len(centres) != len(radii) or not len(radii):
+            raise ValueError(
+                f"held-object extent: need (k, 3) centres and k radii, k >= 1; got {centres.shape} and "
+                f"{radii.shape}"
+            )
+        if not (np.all(np.isfinite(centres)) and np.all(radii > 0)):
+            raise ValueError("held-object extent: centres must be finite and radii > 0 m")
+        return cls(centres, radii)
+
+    def to_blackboard(self) -> dict[str, Any]:
+        return {"centres_ee": self.centres_ee.tolist(), "radii": self.radii.tolist()}
+
+    def centres_world(self, transform_ee_to_world: np.ndarray) -> np.ndarray:
+        """(k, 3) ball centres (m) in the world for a 4x4 grasp-frame pose."""
+        transform = np.asarray(transform_ee_to_world, float)
+        return self.centres_ee @ transform[:3, :3].T + transform[:3, 3]
+
+
+def held_extent(robot: Any, value: Any) -> HeldExtent | None:
+    """The extent ``Grasp`` published, while the gripper is commanded closed; None otherwise (or if {}).
+
+    Reads only the robot's own command (``gripper_target``): once ``Release`` (or a new ``Grasp``) opens the
+    gripper, the object is no longer carried and its extent no longer applies.
+    """
+    if not value or robot.gripper_target > 1e-6:
+        return None
+    return HeldExtent.from_blackboard(value)

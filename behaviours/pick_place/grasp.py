@@ -6,6 +6,10 @@ best score whose pre-grasp and grasp poses have IK solutions), ``approach`` (joi
 pre-grasp pose), ``descend`` (Cartesian servo along the approach axis), ``close`` (force-limited, until
 the fingers stop), ``lift``. SUCCESS when the fingers are still apart after the lift (something is
 held); FAILURE when no grasp is found or the fingers closed on nothing.
+
+Once the fingers have closed, `held_object` gets the object's extent in the grasp frame: a few balls
+covering the object's camera points (``skills.grasping.extent.covering_balls``), for the danger check, the
+evasion and the planner while the object is carried.
 """
 
 from __future__ import annotations
@@ -16,12 +20,13 @@ import numpy as np
 from py_trees.common import Status
 from py_trees.ports import PortInformation
 
-from behaviours.pick_place.common import arm_q, colour_points, hold_arm, parse_colour
+from behaviours.pick_place.common import HeldExtent, arm_q, colour_points, hold_arm, parse_colour
 from behaviours.pick_place.control import command_joint_step, servo_step, transform_to_se3
 from behaviours.pick_place.motion import _ArmLeaf
 from skills.control.ik import solve_ik
 from skills.grasping.antipodal import Grasp as GraspCandidate
 from skills.grasping.antipodal import estimate_normals, sample_antipodal_grasps
+from skills.grasping.extent import covering_balls, transform_points
 from skills.perception.pointcloud import voxel_downsample
 
 
@@ -115,8 +120,25 @@ class Grasp(_ArmLeaf, register=False):
             default_value=0.15,
             description="end-effector speed while descending and lifting (m/s)",
         ),
+        "extent_balls": PortInformation(
+            int,
+            required=False,
+            default_value=4,
+            description="balls covering the held object along its longest axis (held_object)",
+        ),
+        "extent_padding": PortInformation(
+            float,
+            required=False,
+            default_value=0.01,
+            description="added to the held object's ball radii (m): unseen surface, shift in the grip",
+        ),
     }
     OUTPUT_PORTS = {
+        "held_object": PortInformation(
+            dict,
+            required=False,
+            description="extent of the held object: {centres_ee (k, 3), radii (k,)} (m, grasp frame)",
+        ),
         "grasp_pose": PortInformation(
             np.ndarray, required=False, description="4x4 chosen grasp pose (world)"
         ),
@@ -138,6 +160,7 @@ class Grasp(_ArmLeaf, register=False):
         self.approach_s = 0.0
         self.target: Any = None
         self.last_width = 0.0
+        self.cloud_world = np.zeros((0, 3))
 
     def setup(self, **kwargs: Any) -> None:
         super().setup(**kwargs)
@@ -152,6 +175,7 @@ class Grasp(_ArmLeaf, register=False):
         self.colour = parse_colour("object", self.get_input("colour"))
         self.phase, self.since = "perceive", self.clock.now
         self.points, self.viewpoints, self.camera_index, self.grasp = [], [], 0, None
+        self._set_output("held_object", {})
         self.robot.open_gripper()
 
     def _resume(self) -> None:
@@ -201,6 +225,7 @@ class Grasp(_ArmLeaf, register=False):
             cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
         )
         centroid = np.mean(np.vstack(clouds), axis=0)
+        self.cloud_world = cloud
 
         def off_centre(candidate: GraspCandidate) -> float:
             return float(np.linalg.norm(candidate.transform_grasp_to_world[:2, 3] - centroid[:2]))
@@ -300,10 +325,21 @@ class Grasp(_ArmLeaf, register=False):
         self.feedback_message = f"closing ({width * 1000:.1f} mm)"
         if self.clock.now - self.since < 0.3:
             return Status.RUNNING
+        self._set_output("held_object", self._held_extent().to_blackboard())
         self.target = transform_to_se3(self.grasp.transform_grasp_to_world)
         self.target.translation = self.target.translation + np.array([0.0, 0.0, self.get_input("lift")])
         self.phase = "lift"
         return Status.RUNNING
+
+    def _held_extent(self) -> HeldExtent:
+        """Balls covering the object's camera points in the grasp frame as the fingers hold it now."""
+        transform_world_to_ee = np.linalg.inv(self.model.transform_ee_to_world(arm_q(self.robot)))
+        centres, radii = covering_balls(
+            transform_points(transform_world_to_ee, self.cloud_world),
+            self.get_input("extent_balls"),
+            self.get_input("extent_padding"),
+        )
+        return HeldExtent(centres, radii)
 
     def update(self) -> Status:
         period = self.period.update(self.clock.now)

@@ -17,6 +17,7 @@ from behaviours.pick_place.common import (
     arm_dq,
     arm_model,
     arm_q,
+    held_extent,
     hold_arm,
     require_robot,
 )
@@ -218,6 +219,12 @@ class Evade(_ArmLeaf, register=False):
             default_value=0.8,
             description="share of the joint speed spent on the evasion (0-1)",
         ),
+        "held_object": PortInformation(
+            dict,
+            required=False,
+            default_value={},
+            description="extent of the held object written by Grasp (checked and repelled while holding)",
+        ),
     }
     OUTPUT_PORTS = {"clearance": PortInformation(float, required=False, description="smallest clearance (m)")}
 
@@ -243,8 +250,18 @@ class Evade(_ArmLeaf, register=False):
         q = arm_q(self.robot)
         spheres = _spheres(self, now)
         margin, horizon = self.get_input("margin"), self.get_input("horizon")
+        try:
+            held = held_extent(self.robot, self.get_input("held_object"))
+        except NoDataAvailable:
+            held = None
         report = danger_report(
-            self.model, q, spheres, margin=margin, horizon=horizon, joint_velocities=arm_dq(self.robot)
+            self.model,
+            q,
+            spheres,
+            margin=margin,
+            horizon=horizon,
+            held=held,
+            joint_velocities=arm_dq(self.robot),
         )
         self._set_output("clearance", float(report.clearance))
         if report.danger:
@@ -253,7 +270,14 @@ class Evade(_ArmLeaf, register=False):
             self.feedback_message = f"clear ({report.clearance * 100:.0f} cm)"
             return Status.SUCCESS
         centres, radii = ghost_spheres(spheres, horizon)
-        _, gradient = self.cost.value_and_gradient(self.model, q, centres, radii)
+        _, gradient = self.cost.value_and_gradient(
+            self.model,
+            q,
+            centres,
+            radii,
+            held_centres_ee=None if held is None else held.centres_ee,
+            held_radii=0.0 if held is None else held.radii,
+        )
         jacobian, error = position_task(self.model, q, self.goal)
         step = self.get_input("max_joint_speed") * period
         # Evade as hard as the danger is close: full speed at contact, nothing once the margin is clear.

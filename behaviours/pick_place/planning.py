@@ -14,7 +14,14 @@ from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
 
 from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell, boxes_from_world
-from behaviours.pick_place.common import SphereEstimates, arm_model, arm_q, pose_down, require_robot
+from behaviours.pick_place.common import (
+    SphereEstimates,
+    arm_model,
+    arm_q,
+    held_extent,
+    pose_down,
+    require_robot,
+)
 from skills.control.ik import solve_ik
 from skills.control.model import ArmModel
 from skills.planning.rrt import PlanResult, plan_rrt, plan_rrt_connect
@@ -121,6 +128,12 @@ class Plan(BehaviourWithPorts, register=False):
             default_value=True,
             description="check a ball around the grasp frame for the held object",
         ),
+        "held_object": PortInformation(
+            dict,
+            required=False,
+            default_value={},
+            description="extent of the held object written by Grasp, checked too while holding (grasp frame)",
+        ),
         "wait_s": PortInformation(
             float,
             required=False,
@@ -165,6 +178,12 @@ class Plan(BehaviourWithPorts, register=False):
             else SphereEstimates.empty()
         )
 
+    def _held_object(self) -> Any:
+        try:
+            return self.get_input("held_object")
+        except NoDataAvailable:
+            return {}
+
     def update(self) -> Status:
         workcell = self.get_input("workcell")
         boxes = boxes_from_workcell(workcell) if workcell else boxes_from_world(self.world)
@@ -172,7 +191,11 @@ class Plan(BehaviourWithPorts, register=False):
         if goal.shape != (3,):
             raise ValueError(f"goal_position needs 3 numbers (m), got {goal.tolist()}")
         spheres = self._spheres()
-        held = HeldObject() if self.get_input("holding") else None
+        held = (
+            HeldObject(extent=held_extent(self.robot, self._held_object()))
+            if self.get_input("holding")
+            else None
+        )
         checker = WorkcellChecker(
             self.model, boxes, spheres.positions, spheres.radii + self.get_input("sphere_margin"), held=held
         )

@@ -13,11 +13,20 @@ import numpy as np
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
 
-from behaviours.pick_place.common import SphereEstimates, arm_dq, arm_model, arm_q, require_robot
+from behaviours.pick_place.common import (
+    HeldExtent,
+    SphereEstimates,
+    arm_dq,
+    arm_model,
+    arm_q,
+    held_extent,
+    require_robot,
+)
 from skills.control.model import ArmModel
 from skills.control.safety import DangerReport, check_danger
 
-#: Radius (m) of the ball around the grasp frame that stands in for a held object.
+#: Radius (m) of the ball around the grasp frame that covers the fingers and stands in for a held object
+#: whose extent is unknown.
 HELD_OBJECT_RADIUS = 0.07
 
 
@@ -29,10 +38,14 @@ def danger_report(
     margin: float,
     horizon: float,
     n_ghosts: int = 8,
-    held_radius: float = HELD_OBJECT_RADIUS,
+    held: HeldExtent | None = None,
     joint_velocities: np.ndarray | None = None,
 ) -> DangerReport:
-    """Check every link ellipsoid and the held-object ball against the spheres and their ghosts.
+    """Check every link ellipsoid and the held object's balls against the spheres and their ghosts.
+
+    A ``HELD_OBJECT_RADIUS`` ball at the grasp frame is always checked (fingers, or an object of unknown
+    extent); ``held``, the held object's extent in the grasp frame (``Grasp``'s ``held_object``), adds its
+    balls: a long object held in the middle reaches well beyond that ball.
 
     With ``joint_velocities`` (rad/s) the arm's own motion is predicted too: at a few times up to the
     horizon the arm at ``q + t dq`` is checked against the spheres at ``t`` (a motion that carries the arm
@@ -41,10 +54,18 @@ def danger_report(
     if not len(spheres):
         return DangerReport(False, float("inf"), -1, -1, float("inf"))
     link_radii = np.array([segment.radius for segment in model.skeleton])
+    hand = HeldExtent.ball(HELD_OBJECT_RADIUS)
+    extent = (
+        hand
+        if held is None
+        else HeldExtent(
+            np.vstack([hand.centres_ee, held.centres_ee]), np.concatenate([hand.radii, held.radii])
+        )
+    )
 
     def check(q_arm: np.ndarray, centres: np.ndarray, ghosts: int) -> DangerReport:
         starts, ends = model.skeleton_endpoints(q_arm)
-        grasp = model.transform_ee_to_world(q_arm)[:3, 3]
+        balls = extent.centres_world(model.transform_ee_to_world(q_arm))
         return check_danger(
             starts,
             ends,
@@ -55,8 +76,8 @@ def danger_report(
             margin=margin,
             horizon=horizon if ghosts else 0.0,
             n_ghosts=ghosts,
-            extra_balls_world=grasp[None, :],
-            extra_radii=held_radius,
+            extra_balls_world=balls,
+            extra_radii=extent.radii,
         )
 
     worst = check(q, spheres.positions, n_ghosts)
@@ -105,6 +126,12 @@ class DangerNear(BehaviourWithPorts, register=False):
             default_value=0.3,
             description="sim seconds danger is still reported after the last detection (hysteresis)",
         ),
+        "held_object": PortInformation(
+            dict,
+            required=False,
+            default_value={},
+            description="extent of the held object written by Grasp (used while the gripper is closed)",
+        ),
     }
     OUTPUT_PORTS = {
         "clearance": PortInformation(
@@ -124,6 +151,12 @@ class DangerNear(BehaviourWithPorts, register=False):
         self.model = arm_model(self.robot)
         self.clock = kwargs["clock"]
 
+    def _held_object(self) -> Any:
+        try:
+            return self.get_input("held_object")
+        except NoDataAvailable:
+            return {}
+
     def update(self) -> Status:
         try:
             value = self.get_input("spheres")
@@ -141,6 +174,7 @@ class DangerNear(BehaviourWithPorts, register=False):
             spheres,
             margin=self.get_input("margin"),
             horizon=self.get_input("horizon"),
+            held=held_extent(self.robot, self._held_object()),
             joint_velocities=arm_dq(self.robot),
         )
         self._set_output("clearance", float(report.clearance))

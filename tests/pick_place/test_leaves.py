@@ -143,15 +143,83 @@ def test_grasp_lifts_the_banana_and_retract_carries_it_up(run_tree):
         "Sequence": {
             "memory": True,
             "children": [
-                {"Grasp": {"colour": [20, 35, 120, 80], "perceive_s": 0.2}},
+                {"Grasp": {"colour": [20, 35, 120, 80], "perceive_s": 0.2, "held_object": "{held_object}"}},
                 {"Retract": {"height": 0.30}},
             ],
         }
     }
-    result = run_tree(tree, seed=3, options={"spheres": False}, max_sim_time=15.0, on_tick=record)
+    banana_line = []
+
+    def record_and_measure(runner):
+        record(runner)
+        banana_line[:] = [_banana_centre_line_in_hand(runner)]
+
+    result = run_tree(tree, seed=3, options={"spheres": False}, max_sim_time=15.0, on_tick=record_and_measure)
     assert result.roots == {"arm": "SUCCESS"}
     assert heights[-1] - heights[0] > 0.12  # from the table (0.12 m) to about 0.3 m
     assert 0.02 < widths[-1] < 0.05  # the fingers rest on the banana (3.6 cm thick)
+    # The extent Grasp published from its camera points covers the real banana as it hangs in the hand.
+    extent = py_trees.blackboard.Blackboard.storage["/arm/held_object"]
+    centres, radii = np.asarray(extent["centres_ee"]), np.asarray(extent["radii"])
+    line = banana_line[0]
+    assert np.max(np.linalg.norm(line, axis=1)) > 0.07  # the banana reaches beyond the 7 cm hand ball
+    depth = np.max(radii[None] - np.linalg.norm(line[:, None, :] - centres[None], axis=2), axis=1)
+    assert np.all(depth > 0.005)  # every centre-line point is inside a ball, with room for the tube
+
+
+def _banana_centre_line_in_hand(runner) -> np.ndarray:
+    """(k, 3) ground-truth points on the banana's centre line (m), in the arm's grasp frame."""
+    from scipy.spatial.transform import Rotation
+
+    world = runner.world
+    position, orientation = world.ground_truth_pose("banana")
+    rotation = Rotation.from_quat(orientation).as_matrix()
+    points = []
+    for shape in p.getCollisionShapeData(world.body("banana"), -1, physicsClientId=world.client):
+        length, local, axis = (
+            shape[3][0],
+            np.asarray(shape[5]),
+            Rotation.from_quat(shape[6]).as_matrix()[:, 2],
+        )
+        for t in np.linspace(-0.5, 0.5, 5):
+            points.append(position + rotation @ (local + t * length * axis))
+    hand = world.robots["arm"].transform_end_effector_to_world()
+    return (np.asarray(points) - hand[:3, 3]) @ hand[:3, :3]
+
+
+def test_danger_near_sees_a_sphere_at_the_far_end_of_a_held_banana(run_tree):
+    """A sphere 19 cm from the hand, beside the free end of a banana held in the middle (seed 8's knock):
+    no danger for the 7 cm hand ball, danger with the banana's extent while the gripper is closed."""
+    from skills.grasping.extent import covering_balls
+
+    half = np.radians(50.0)
+    angles = np.linspace(-half, half, 60)
+    arc = 0.12 * np.column_stack([np.cos(angles) - 1.0, np.sin(angles), np.zeros(60)])  # middle at the hand
+    tube = (arc[:, None, :] + 0.018 * np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [-1, 0, 0]])[None]).reshape(
+        -1, 3
+    )
+    centres, radii = covering_balls(tube, n_balls=4, padding=0.01)
+    held = {"centres_ee": centres.tolist(), "radii": radii.tolist()}
+    hand = _model().transform_ee_to_world(HOME)
+    tip = hand[:3, :3] @ arc[-1] + hand[:3, 3]
+    sphere = hand[:3, 3] + 0.19 * (tip - hand[:3, 3]) / np.linalg.norm(tip - hand[:3, 3])
+    tree = {"DangerNear": {"spheres": "{spheres}", "held_object": "{held_object}", "hold_s": 0.0}}
+
+    def close(runner):
+        runner.world.robots["arm"].close_gripper()
+
+    def run(held_object, on_setup=close):
+        return run_tree(
+            tree,
+            options={"spheres": False},
+            blackboard={"spheres": _estimate(sphere, radius=0.06), "held_object": held_object},
+            max_sim_time=0.1,
+            on_setup=on_setup,
+        ).roots
+
+    assert run({}) == {"arm": "FAILURE"}  # the hand ball alone: 19 cm > 7 + 5 + 6 cm
+    assert run(held) == {"arm": "SUCCESS"}  # the banana's far ball is within the margin
+    assert run(held, on_setup=None) == {"arm": "FAILURE"}  # gripper open: nothing is held
 
 
 def test_world_boxes_are_the_scene_bodies():

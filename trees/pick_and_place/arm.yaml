@@ -4,6 +4,8 @@
 # to the tray also plans again after an evasion, from wherever the arm ended up; it keeps a wider margin
 # (7 cm) because arm and spheres both move fast there. An evasion while reaching into the tray heads for
 # the travel height above it, not for the release point between the tray walls.
+# Once Grasp has closed the fingers it writes {held_object}, balls covering the banana in the hand frame from
+# its camera points; DangerNear, Evade and Plan check (and Evade repels) them while the gripper is closed.
 main: pick_and_place
 trees:
   carry_to_tray:
@@ -15,7 +17,7 @@ trees:
             name: guarded_navigate
             memory: false
             children:
-              - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", margin: 0.07}}}
+              - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", held_object: "{held_object}", margin: 0.07}}}
               - Navigate: {path: "{path}", speed: 1.2}
         - SuccessIsRunning:
             child:
@@ -23,12 +25,13 @@ trees:
                 name: evade_and_replan
                 memory: true
                 children:
-                  - Evade: {spheres: "{/shared/spheres}", goal_position: "{over_tray}"}
+                  - Evade: {spheres: "{/shared/spheres}", held_object: "{held_object}", goal_position: "{over_tray}"}
                   - Plan:
                       name: replan
                       goal_position: "{over_tray}"
                       spheres: "{/shared/spheres}"
                       planner: rrt_connect
+                      held_object: "{held_object}"
                       path: "{path}"
   pick_and_place:
     Parallel:
@@ -52,9 +55,9 @@ trees:
                     - Sequence:
                         memory: false
                         children:
-                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
-                          - Grasp: {colour: [20, 35, 120, 80], cameras: [scene, side], perceive_s: 0.5}
-                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}"}}}
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
+                          - Grasp: {colour: [20, 35, 120, 80], cameras: [scene, side], perceive_s: 0.5, held_object: "{held_object}"}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
               - Fallback:
                   name: guarded_retract
                   memory: false
@@ -62,18 +65,19 @@ trees:
                     - Sequence:
                         memory: false
                         children:
-                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
                           - Retract: {height: 0.30}
-                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}"}}}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
               - Plan:
                   name: plan
                   goal_position: "{over_tray}"
                   spheres: "{/shared/spheres}"
                   planner: rrt_connect
+                  held_object: "{held_object}"
                   path: "{path}"
               - Timeout:
                   duration: 20.0
-                  child: {SubTree: {id: carry_to_tray, remap: {path: "{path}", over_tray: "{over_tray}"}}}
+                  child: {SubTree: {id: carry_to_tray, remap: {path: "{path}", over_tray: "{over_tray}", held_object: "{held_object}"}}}
               - Fallback:
                   name: guarded_reach
                   memory: false
@@ -81,9 +85,9 @@ trees:
                     - Sequence:
                         memory: false
                         children:
-                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
                           - Reach: {goal_position: "{release_point}", spheres: "{/shared/spheres}", speed: 0.2}
-                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", goal_position: "{over_tray}"}}}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", held_object: "{held_object}", goal_position: "{over_tray}"}}}
               - Fallback:
                   name: guarded_release
                   memory: false
@@ -91,6 +95,6 @@ trees:
                     - Sequence:
                         memory: false
                         children:
-                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}"}}}
+                          - Inverter: {child: {DangerNear: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
                           - Release: {lift: 0.10, settle_s: 1.0}
-                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}"}}}
+                    - SuccessIsRunning: {child: {Evade: {spheres: "{/shared/spheres}", held_object: "{held_object}"}}}
