@@ -253,3 +253,7 @@ def test_panda_fingers_stay_symmetric_when_the_hand_swings_a_held_box():
 def test_panda_refuses_a_grasping_force_above_the_franka_hands_continuous_force():
     with World(scene="empty", seed=0) as world, pytest.raises(ValueError, match="continuous force"):
         world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0], "gripper_force": 100.0})
+    with World(scene="empty", seed=0) as world:
+        arm = world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
+        with pytest.raises(ValueError, match="continuous force"):
+            arm.close_gripper(force=80.0)

@@ -127,8 +127,11 @@ class Panda(Robot):
         if not (0.0 <= width <= MAX_GRIPPER_WIDTH):
             raise ValueError(f"gripper width must be in [0, {MAX_GRIPPER_WIDTH}] m, got {width}")
         limit = self.options["gripper_force"] if force is None else float(force)
-        if limit <= 0:
-            raise ValueError(f"gripper force must be > 0, got {limit}")
+        if not (0 < limit <= FRANKA_CONTINUOUS_GRASP_FORCE):
+            raise ValueError(
+                f"gripper force must be in (0, {FRANKA_CONTINUOUS_GRASP_FORCE:g}] N (the Franka Hand's "
+                f"continuous force), got {limit}"
+            )
         self._gripper_target = float(width)
         self.set_joint_position_targets(
             dict.fromkeys(FINGER_JOINTS, width / 2.0), max_efforts=dict.fromkeys(FINGER_JOINTS, limit)
