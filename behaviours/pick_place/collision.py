@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from behaviours.pick_place.common import HeldExtent
+from behaviours.pick_place.common import PLANNING_HAND_BALL_RADIUS, HeldExtent, with_hand_ball
 from skills.control.model import ArmModel
 from skills.planning.collision import ArmCollisionChecker, Box
 
@@ -77,18 +77,12 @@ class HeldObject:
         extent: Balls covering the object in the grasp frame (``Grasp``'s ``held_object``), or None.
     """
 
-    radius: float = 0.075
+    radius: float = PLANNING_HAND_BALL_RADIUS
     extent: HeldExtent | None = None
 
     def balls_ee(self) -> HeldExtent:
         """All balls in the grasp frame: the ball at the frame first, then the extent's."""
-        hand = HeldExtent.ball(self.radius)
-        if self.extent is None:
-            return hand
-        return HeldExtent(
-            np.vstack([hand.centres_ee, self.extent.centres_ee]),
-            np.concatenate([hand.radii, self.extent.radii]),
-        )
+        return with_hand_ball(self.extent, self.radius)
 
 
 class WorkcellChecker:

@@ -12,11 +12,23 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from py_trees.ports import NoDataAvailable
 
 from skills.control.model import PANDA_ARM_JOINTS, ArmModel
 from skills.tracking.segmentation import HsvRange, find_blobs, hsv_mask
 
 _MODELS: weakref.WeakKeyDictionary[Any, ArmModel] = weakref.WeakKeyDictionary()
+
+#: Radius (m) of the ball at the grasp frame that the danger check (``DangerNear``, ``Evade``) adds to the
+#: held object's extent: it covers the fingers and an object of unknown extent. The check inflates every
+#: ball by its own ``margin`` (5 cm by default) and looks ahead along the spheres' velocities, so the ball
+#: itself carries no clearance.
+DANGER_HAND_BALL_RADIUS = 0.07
+
+#: Radius (m) of the same ball for planning (``Plan``'s ``WorkcellChecker``): 5 mm larger than
+#: ``DANGER_HAND_BALL_RADIUS`` because the checker pads only the links (``padding``) against the static
+#: boxes, not the held balls; the extra 5 mm keeps the fingers off the table and the tray walls along a path.
+PLANNING_HAND_BALL_RADIUS = 0.075
 
 #: Hand pointing straight down, fingers closing along world y: rows are the grasp frame's axes in the world.
 ROTATION_DOWN = np.diag([1.0, -1.0, -1.0])
@@ -218,6 +230,32 @@ class HeldExtent:
         """(k, 3) ball centres (m) in the world for a 4x4 grasp-frame pose."""
         transform = np.asarray(transform_ee_to_world, float)
         return self.centres_ee @ transform[:3, :3].T + transform[:3, 3]
+
+
+def with_hand_ball(extent: HeldExtent | None, radius: float) -> HeldExtent:
+    """The ball of ``radius`` (m) at the grasp frame first, then the balls of ``extent`` (if any).
+
+    Raises:
+        ValueError: If ``radius`` is not > 0.
+    """
+    hand = HeldExtent.ball(radius)
+    if extent is None:
+        return hand
+    return HeldExtent(
+        np.vstack([hand.centres_ee, extent.centres_ee]), np.concatenate([hand.radii, extent.radii])
+    )
+
+
+def read_held_object(leaf: Any) -> HeldExtent | None:
+    """The ``held_object`` input of a leaf with a ``robot``, as ``held_extent`` judges it.
+
+    An unset blackboard entry (nothing grasped yet) counts as ``{}``: no held object.
+    """
+    try:
+        value = leaf.get_input("held_object")
+    except NoDataAvailable:
+        value = {}
+    return held_extent(leaf.robot, value)
 
 
 def held_extent(robot: Any, value: Any) -> HeldExtent | None:

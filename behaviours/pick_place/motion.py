@@ -17,8 +17,8 @@ from behaviours.pick_place.common import (
     arm_dq,
     arm_model,
     arm_q,
-    held_extent,
     hold_arm,
+    read_held_object,
     require_robot,
 )
 from behaviours.pick_place.control import (
@@ -250,10 +250,7 @@ class Evade(_ArmLeaf, register=False):
         q = arm_q(self.robot)
         spheres = _spheres(self, now)
         margin, horizon = self.get_input("margin"), self.get_input("horizon")
-        try:
-            held = held_extent(self.robot, self.get_input("held_object"))
-        except NoDataAvailable:
-            held = None
+        held = read_held_object(self)
         report = danger_report(
             self.model,
             q,

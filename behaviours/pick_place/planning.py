@@ -18,8 +18,8 @@ from behaviours.pick_place.common import (
     SphereEstimates,
     arm_model,
     arm_q,
-    held_extent,
     pose_down,
+    read_held_object,
     require_robot,
 )
 from skills.control.ik import solve_ik
@@ -178,12 +178,6 @@ class Plan(BehaviourWithPorts, register=False):
             else SphereEstimates.empty()
         )
 
-    def _held_object(self) -> Any:
-        try:
-            return self.get_input("held_object")
-        except NoDataAvailable:
-            return {}
-
     def update(self) -> Status:
         workcell = self.get_input("workcell")
         boxes = boxes_from_workcell(workcell) if workcell else boxes_from_world(self.world)
@@ -191,11 +185,7 @@ class Plan(BehaviourWithPorts, register=False):
         if goal.shape != (3,):
             raise ValueError(f"goal_position needs 3 numbers (m), got {goal.tolist()}")
         spheres = self._spheres()
-        held = (
-            HeldObject(extent=held_extent(self.robot, self._held_object()))
-            if self.get_input("holding")
-            else None
-        )
+        held = HeldObject(extent=read_held_object(self)) if self.get_input("holding") else None
         checker = WorkcellChecker(
             self.model, boxes, spheres.positions, spheres.radii + self.get_input("sphere_margin"), held=held
         )

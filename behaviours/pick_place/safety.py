@@ -14,20 +14,18 @@ from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
 
 from behaviours.pick_place.common import (
+    DANGER_HAND_BALL_RADIUS,
     HeldExtent,
     SphereEstimates,
     arm_dq,
     arm_model,
     arm_q,
-    held_extent,
+    read_held_object,
     require_robot,
+    with_hand_ball,
 )
 from skills.control.model import ArmModel
 from skills.control.safety import DangerReport, check_danger
-
-#: Radius (m) of the ball around the grasp frame that covers the fingers and stands in for a held object
-#: whose extent is unknown.
-HELD_OBJECT_RADIUS = 0.07
 
 
 def danger_report(
@@ -43,7 +41,7 @@ def danger_report(
 ) -> DangerReport:
     """Check every link ellipsoid and the held object's balls against the spheres and their ghosts.
 
-    A ``HELD_OBJECT_RADIUS`` ball at the grasp frame is always checked (fingers, or an object of unknown
+    A ``DANGER_HAND_BALL_RADIUS`` ball at the grasp frame is always checked (fingers, or an object of unknown
     extent); ``held``, the held object's extent in the grasp frame (``Grasp``'s ``held_object``), adds its
     balls: a long object held in the middle reaches well beyond that ball.
 
@@ -54,14 +52,7 @@ def danger_report(
     if not len(spheres):
         return DangerReport(False, float("inf"), -1, -1, float("inf"))
     link_radii = np.array([segment.radius for segment in model.skeleton])
-    hand = HeldExtent.ball(HELD_OBJECT_RADIUS)
-    extent = (
-        hand
-        if held is None
-        else HeldExtent(
-            np.vstack([hand.centres_ee, held.centres_ee]), np.concatenate([hand.radii, held.radii])
-        )
-    )
+    extent = with_hand_ball(held, DANGER_HAND_BALL_RADIUS)
 
     def check(q_arm: np.ndarray, centres: np.ndarray, ghosts: int) -> DangerReport:
         starts, ends = model.skeleton_endpoints(q_arm)
@@ -151,12 +142,6 @@ class DangerNear(BehaviourWithPorts, register=False):
         self.model = arm_model(self.robot)
         self.clock = kwargs["clock"]
 
-    def _held_object(self) -> Any:
-        try:
-            return self.get_input("held_object")
-        except NoDataAvailable:
-            return {}
-
     def update(self) -> Status:
         try:
             value = self.get_input("spheres")
@@ -174,7 +159,7 @@ class DangerNear(BehaviourWithPorts, register=False):
             spheres,
             margin=self.get_input("margin"),
             horizon=self.get_input("horizon"),
-            held=held_extent(self.robot, self._held_object()),
+            held=read_held_object(self),
             joint_velocities=arm_dq(self.robot),
         )
         self._set_output("clearance", float(report.clearance))
