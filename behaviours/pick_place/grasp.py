@@ -357,6 +357,8 @@ class Grasp(_ArmLeaf, register=False):
         self._set_output("width", width)
         self.phase = "done"
         if width < 0.005:
+            # Nothing is held, but the gripper stays closed: a stale extent would still count.
+            self._set_output("held_object", {})
             self.feedback_message = f"the fingers closed on nothing ({width * 1000:.1f} mm)"
             return Status.FAILURE
         self.feedback_message = f"holding, fingers {width * 1000:.1f} mm apart"

@@ -167,6 +167,31 @@ def test_grasp_lifts_the_banana_and_retract_carries_it_up(run_tree):
     assert np.all(depth > 0.005)  # every centre-line point is inside a ball, with room for the tube
 
 
+def test_grasp_that_closes_on_nothing_fails_and_leaves_no_held_object(run_tree):
+    """The banana is taken away while the fingers close: Grasp fails and clears ``held_object`` (the gripper
+    stays closed, so a stale extent would still count for DangerNear, Evade and Plan)."""
+    widths = []
+
+    def take_the_banana_away(runner):
+        world = runner.world
+        arm = world.robots["arm"]
+        if not widths and arm.gripper_target <= 1e-6:
+            p.resetBasePositionAndOrientation(
+                world.body("banana"), [1.5, 1.5, 0.05], [0.0, 0.0, 0.0, 1.0], physicsClientId=world.client
+            )
+        if widths or arm.gripper_target <= 1e-6:
+            widths.append(arm.gripper_width())
+
+    tree = {"Grasp": {"colour": [20, 35, 120, 80], "perceive_s": 0.2, "held_object": "{held_object}"}}
+    result = run_tree(
+        tree, seed=3, options={"spheres": False}, max_sim_time=15.0, on_tick=take_the_banana_away
+    )
+    assert widths  # the fingers were commanded closed and the banana taken away
+    assert result.roots == {"arm": "FAILURE"}
+    assert widths[-1] < 0.005  # closed on nothing, and still closed
+    assert py_trees.blackboard.Blackboard.storage["/arm/held_object"] == {}
+
+
 def _banana_centre_line_in_hand(runner) -> np.ndarray:
     """(k, 3) ground-truth points on the banana's centre line (m), in the arm's grasp frame."""
     from scipy.spatial.transform import Rotation
