@@ -26,6 +26,10 @@ from skills.tracking.tracker import MultiSphereTracker, TrackEstimate, detect_sp
 #: Largest growth (m) of a published radius by the position uncertainty of a track nobody sees.
 MAX_INFLATION = 0.03
 
+#: Smallest depth sigma (m) a fit assumes, whatever the camera's noise: rendered depth is quantised even with
+#: the scene's ``depth_noise_std`` at 0, and a zero floor would make a perfect fit claim zero covariance.
+MIN_DEPTH_SIGMA = 5e-4
+
 
 def pinhole_of(frame: Any) -> PinholeCamera:
     """The pinhole model of a ``bt.sim`` frame (its intrinsics follow the renderer's pixel sampling)."""
@@ -80,9 +84,6 @@ class Track(BehaviourWithPorts, register=False):
             default_value=1.0,
             description="white-noise acceleration density of the tracks (m^2/s^3); the spheres turn sharply",
         ),
-        "depth_noise": PortInformation(
-            float, required=False, default_value=0.001, description="depth noise sigma of the cameras (m)"
-        ),
     }
     OUTPUT_PORTS = {
         "spheres": PortInformation(dict, required=True, description="the estimates (world frame, m, m/s)"),
@@ -128,7 +129,8 @@ class Track(BehaviourWithPorts, register=False):
         period = self.get_input("capture_period")
         self.next_capture = self.next_capture + period if self.next_capture + period > now else now + period
         cameras = list(self.get_input("cameras"))
-        frame = self.world.camera(cameras[self.next_camera % len(cameras)]).capture(segmentation=False)
+        camera = self.world.camera(cameras[self.next_camera % len(cameras)])
+        frame = camera.capture(segmentation=False)
         self.next_camera += 1
         detections = detect_spheres(
             frame.rgb,
@@ -137,7 +139,7 @@ class Track(BehaviourWithPorts, register=False):
             self.colours,
             min_points=self.get_input("min_pixels"),
             max_centre_sigma=self.get_input("max_centre_sigma"),
-            depth_sigma=self.get_input("depth_noise"),
+            depth_sigma=max(camera.depth_noise_std, MIN_DEPTH_SIGMA),  # the scene's depth_noise_std option
             open_kernel=0,  # rendered colours have no speckle; opening would eat the smallest blobs
         )
         self.detections += len(detections)
