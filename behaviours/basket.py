@@ -598,11 +598,12 @@ class Entangle(_TeamLeaf, register=False):
             default_value=400,
             description="nodes after which an eigen-subspace search also samples the full joint space",
         ),
-        "eigen_entry": PortInformation(
-            float,
+        "eigen_entry_iterations": PortInformation(
+            int,
             required=False,
-            default_value=0.0,
-            description="wall s to enter the eigen subspace around its mean (0: the subspace through the start)",
+            default_value=0,
+            description="RRT-Connect iterations to enter the eigen subspace around its mean (0: the subspace "
+            "through the start)",
         ),
         "max_nodes": PortInformation(int, required=False, default_value=4000, description="search budget"),
         "parents_per_round": PortInformation(
@@ -637,11 +638,12 @@ class Entangle(_TeamLeaf, register=False):
             default_value=0.065,
             description="clearance (m) of the path to a secure node from partners' plans (two arm radii)",
         ),
-        "path_repair": PortInformation(
-            float,
+        "path_repair_iterations": PortInformation(
+            int,
             required=False,
-            default_value=0.15,
-            description="wall s to re-plan the path to a secure node whose tree path nears a partner's plan",
+            default_value=200,
+            description="RRT-Connect iterations to re-plan the path to a secure node whose tree path nears a "
+            "partner's plan, and to connect to a partner's mirrored plan (200 ~ the former 0.15 s at low load)",
         ),
         "mirror_plans": PortInformation(
             bool,
@@ -741,12 +743,12 @@ class Entangle(_TeamLeaf, register=False):
             secure_filter=None if single else self._preliminary_with_partners,
             subspace=subspace,
             subspace_fallback=self.get_input("eigen_fallback") if subspace is not None else None,
-            subspace_entry=self.get_input("eigen_entry"),
+            subspace_entry=self.get_input("eigen_entry_iterations"),
             max_nodes=self.get_input("max_nodes"),
             parents=self.get_input("parents_per_round"),
             stop_on_plateau=single,
             path_check=None if single else self._path_clear_of_partner_plans,
-            path_repair=0.0 if single else self.get_input("path_repair"),
+            path_repair=0 if single else self.get_input("path_repair_iterations"),
         )
         self.loop = loop
         self.partner_chains = partners
@@ -798,7 +800,7 @@ class Entangle(_TeamLeaf, register=False):
             self.attracted_to = hint
             if hint is not None:
                 target = np.clip(np.asarray(hint, dtype=float), self.fk.limits[:, 0], self.fk.limits[:, 1])
-                self.search.connect(target, seconds=self.get_input("path_repair"))
+                self.search.connect(target, iterations=self.get_input("path_repair_iterations"))
 
     def _path_clear_of_partner_plans(self, sweep: np.ndarray) -> bool:
         """This arm moves (and later withdraws) while partners hold their plans: keep two arm radii."""

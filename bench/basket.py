@@ -115,7 +115,7 @@ def _tick(nodes: list, world: World, clock: SimClock, max_time: float) -> list[S
     return statuses
 
 
-def search_episode(seed: int, eigen: dict, eigen_entry: float = 0.0) -> dict:
+def search_episode(seed: int, eigen: dict, eigen_entry_iterations: int = 0) -> dict:
     """Scan, place at the grasp poses, Entangle (search phase timed); returns per-agent figures."""
     py_trees.blackboard.Blackboard.clear()
     team = {"team": "{/shared/team}", "team_out": "{/shared/team}"}
@@ -162,7 +162,7 @@ def search_episode(seed: int, eigen: dict, eigen_entry: float = 0.0) -> dict:
                 object_cloud="{/shared/cloud}",
                 edge_owner="{/shared/owner}",
                 eigen=eigen,
-                eigen_entry=eigen_entry,
+                eigen_entry_iterations=eigen_entry_iterations,
                 **tree_constants("Entangle"),
                 **team,
             )
@@ -204,10 +204,10 @@ def main() -> int:
     parser.add_argument("--skip-batch", action="store_true", help="only the search comparison")
     parser.add_argument("--variance", type=float, default=0.8, help="variance the eigen-entanglement keeps")
     parser.add_argument(
-        "--eigen-entry",
-        type=float,
-        default=0.0,
-        help="s to enter the subspace around the mean (0: the subspace through the start)",
+        "--eigen-entry-iterations",
+        type=int,
+        default=0,
+        help="RRT-Connect iterations to enter the subspace around the mean (0: the subspace through the start)",
     )
     args = parser.parse_args()
     print(f"basket carry bench: {args.seeds} seeds; machine load {os.getloadavg()[0]:.1f} (2 cores, shared)")
@@ -263,7 +263,7 @@ def main() -> int:
     results = {"full joint space": [], "eigen subspace": []}
     for seed in range(args.seeds):
         results["full joint space"].append(search_episode(seed, {}))
-        results["eigen subspace"].append(search_episode(seed, basis.as_dict(), args.eigen_entry))
+        results["eigen subspace"].append(search_episode(seed, basis.as_dict(), args.eigen_entry_iterations))
     print(
         f"{'search':<20}{'agreed':>9}{'median s':>10}{'p90 s':>8}{'max s':>8}{'median nodes':>14}"
         f"{'ended < fallback':>18}{'goal':>10}"

@@ -26,7 +26,9 @@ partner chains (e.g. a published plan) and cuts off every branch whose edge now 
 them; :meth:`HookSearch.connect` grows an RRT-Connect branch from the start to a hinted configuration
 (e.g. a partner's plan mapped to this agent) and :meth:`HookSearch.attract` draws a share of the samples
 near it. Both change the expansion order only; the search still ends on ``secure``. A secure node whose
-tree path fails ``path_check`` may get a fresh path (``path_repair``).
+tree path fails ``path_check`` may get a fresh path (``path_repair``). Every budget is a count
+(nodes, RRT-Connect iterations), never wall time: the generator is the only source of variation, so a
+seed fixes the search.
 
 Speed: with ``HookProblem.batch_kinematics`` every round computes all its chains in one call; the tree
 lives in preallocated arrays; a round expands ``parents`` best nodes at once, checks the children's ends
@@ -44,7 +46,7 @@ Pure numpy/scipy: no simulator. Units: radians for joints, metres for chains.
 
 from __future__ import annotations
 
-import time
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -370,8 +372,9 @@ class HookSearch:
         secure_filter: Optional batched necessary condition of ``secure``: chains (K, m, 3) -> (K,) bool.
         subspace: Sample in the eigen-entanglement subspace (see above) instead of the full space.
         subspace_fallback: Nodes after which a subspace search samples the full space too; ``None``: never.
-        subspace_entry: Seconds to grow a branch from the start into the subspace around the mean and search
-            there (see :meth:`_enter_subspace`); 0: the subspace through the start.
+        subspace_entry: RRT-Connect iterations (in all) to grow a branch from the start into the subspace
+            around the mean and search there (see :meth:`_enter_subspace`); 0: the subspace through the start.
+            An iteration budget, not wall time, so a seed fixes the search.
         spread: Sampling half-width along each principal component, in standard deviations.
         max_nodes: Node budget.
         batch: Children proposed per parent.
@@ -389,7 +392,8 @@ class HookSearch:
             to a partner's new chain: edges were checked against the partners known when they grew).
         path_repair: When a secure node's tree path fails ``path_check``, plan a fresh path from the start
             to it with RRT-Connect under the current clearances (partners' latest chains included) for up
-            to this many seconds (0: never); ``max_repairs`` such attempts per search.
+            to this many iterations (0: never; ~0.7 ms each on the NAO arm, so 200 ~ 0.15 s);
+            ``max_repairs`` such attempts per search.
         max_repairs: See ``path_repair``.
 
     Raises:
@@ -406,7 +410,7 @@ class HookSearch:
         secure_filter: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
         subspace: EigenEntanglement | None = None,
         subspace_fallback: int | None = None,
-        subspace_entry: float = 0.0,
+        subspace_entry: int = 0,
         spread: float = 2.5,
         max_nodes: int = 1500,
         batch: int = 8,
@@ -417,7 +421,7 @@ class HookSearch:
         plateau_tolerance: float = 0.01,
         stop_on_plateau: bool = True,
         path_check: Callable[[NDArray[np.float64]], bool] | None = None,
-        path_repair: float = 0.0,
+        path_repair: int = 0,
         max_repairs: int = 20,
     ) -> None:
         limits = problem.joint_limits
@@ -435,10 +439,12 @@ class HookSearch:
             or not (0.0 <= greedy <= 1.0)
             or plateau_nodes < 1
             or spread <= 0
+            or subspace_entry < 0
+            or path_repair < 0
         ):
             raise ValueError(
                 "need max_nodes >= 2, batch >= 1, parents >= 1, step > 0, 0 <= greedy <= 1, "
-                "plateau_nodes >= 1, spread > 0"
+                "plateau_nodes >= 1, spread > 0, subspace_entry >= 0, path_repair >= 0"
             )
         if subspace is not None and subspace.mean.shape != (dims,):
             raise ValueError(f"subspace is for {subspace.mean.shape[0]} joints, the problem has {dims}")
@@ -449,7 +455,7 @@ class HookSearch:
         self.plateau_nodes, self.plateau_tolerance = plateau_nodes, plateau_tolerance
         self.stop_on_plateau = stop_on_plateau
         self.path_check = path_check
-        self.path_repair, self.max_repairs = float(path_repair), int(max_repairs)
+        self.path_repair, self.max_repairs = int(path_repair), int(max_repairs)
         self._repaired: dict[int, NDArray[np.float64]] = {}
         self._attractor: tuple[NDArray[np.float64], float, float] | None = None
         self.fk = problem.forward_kinematics
@@ -496,11 +502,12 @@ class HookSearch:
         if subspace is not None and subspace_entry > 0:
             self._enter_subspace(subspace, subspace_entry)
 
-    def _enter_subspace(self, eigen: EigenEntanglement, seconds: float) -> None:
+    def _enter_subspace(self, eigen: EigenEntanglement, iterations: int) -> None:
         """Grow a branch from the start into the principal subspace around the mean (``mean + span``) and
         search there: the affine subspace of the good configurations themselves, not one through the start.
         Entry targets: the start's projection onto it, then samples near the mean; the first one reachable
-        within ``seconds`` (RRT-Connect) is grafted; if none is, the subspace through the start is kept."""
+        within ``iterations`` RRT-Connect iterations in all is grafted; if none is, the subspace through the
+        start is kept."""
         basis = eigen.components.T
         projection = eigen.mean + (self.q_start - eigen.mean) @ basis @ basis.T
         half_width = self.spread * eigen.scales
@@ -511,12 +518,12 @@ class HookSearch:
         targets = np.vstack([projection, eigen.mean, near_mean])
         targets = targets[np.all((targets >= limits[:, 0]) & (targets <= limits[:, 1]), axis=1)]
         targets = targets[self.checker.valid(self.problem.chains(targets))]
-        began = time.perf_counter()
+        left = int(iterations)
         for target in targets:
-            left = seconds - (time.perf_counter() - began)
             if left <= 0:
                 break
-            path = self._plan_from_start(target, left)
+            path, used = self._plan_from_start(target, left)
+            left -= used
             if path is None:
                 continue
             points = _densify(path, self.step_length)[1:]
@@ -656,8 +663,12 @@ class HookSearch:
                     return int(node)
         return None
 
-    def _plan_from_start(self, goal: NDArray[np.float64], seconds: float) -> NDArray[np.float64] | None:
-        """RRT-Connect from the start to ``goal`` under the current clearances, shortcut; None if not found."""
+    def _plan_from_start(
+        self, goal: NDArray[np.float64], iterations: int
+    ) -> tuple[NDArray[np.float64] | None, int]:
+        """RRT-Connect from the start to ``goal`` under the current clearances, shortcut (None if not found
+        within ``iterations``), and the iterations it used. No wall-time limit: RRT-Connect draws from the
+        search's generator, so a clock that ended it would change every later sample."""
         problem, checker = self.problem, self.checker
 
         def free_batch(configurations: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -673,18 +684,19 @@ class HookSearch:
             is_free_batch=free_batch,
             step=0.5,
             resolution=problem.edge_resolution,
-            max_iterations=2000,
-            time_limit=seconds,
+            max_iterations=int(iterations),
+            time_limit=math.inf,
         )
         if not planned.success:
-            return None
-        return _shortcut(np.asarray(planned.path), problem, checker)
+            return None, int(planned.iterations)
+        return _shortcut(np.asarray(planned.path), problem, checker), int(planned.iterations)
 
-    def connect(self, goal: ArrayLike, seconds: float = 0.2) -> bool:
+    def connect(self, goal: ArrayLike, iterations: int = 200) -> bool:
         """Try to grow a branch from the start to ``goal`` (e.g. a hint from a partner's plan).
 
-        RRT-Connect under the current clearances; the path is added to the tree as a chain of nodes
-        ``step`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
+        RRT-Connect under the current clearances for up to ``iterations`` iterations (a count, not wall
+        time: the planner draws from the search's generator); the path is added to the tree as a chain of
+        nodes ``step`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
         dynamic goal like the nodes of a round. Returns whether the branch was added. In an eigen-subspace
         search the branch may leave the subspace (the search's own expansion stays in it).
         """
@@ -692,9 +704,11 @@ class HookSearch:
         limits = self.problem.joint_limits
         if target.shape != (self.dims,) or np.any(target < limits[:, 0]) or np.any(target > limits[:, 1]):
             raise ValueError(f"goal must be a ({self.dims},) configuration inside the joint limits")
+        if iterations < 1:
+            raise ValueError(f"iterations must be >= 1, got {iterations}")
         if self.found_secure or not self.checker.valid(self.problem.chains(target[None]))[0]:
             return False
-        path = self._plan_from_start(target, seconds)
+        path, _ = self._plan_from_start(target, iterations)
         if path is None:
             return False
         points = _densify(path, self.step_length)[1:]
@@ -721,7 +735,7 @@ class HookSearch:
     def _repair(self, node: int) -> bool:
         """A fresh path from the start to ``node`` (see ``path_repair``); kept when ``path_check`` passes."""
         self.goal_stats["repairs"] += 1
-        path = self._plan_from_start(self._configs[node], self.path_repair)
+        path, _ = self._plan_from_start(self._configs[node], self.path_repair)
         if path is None or (self.path_check is not None and not self.path_check(self.sweep(path))):
             return False
         self._repaired[node] = path

@@ -89,14 +89,16 @@ def run_scenario(
     overrides: tuple[str, ...] = (),
     on_tick: Callable[[Runner], None] | None = None,
     inspect: Callable[[Runner], None] | None = None,
+    trace_path: str | None = None,
 ) -> dict[str, str]:
-    """Run a scenario file to the end; ``inspect`` sees the runner before the world closes.
+    """Run a scenario file to the end; ``inspect`` sees the runner before the world closes; with
+    ``trace_path`` the run writes its trace (JSON Lines) there.
 
     Returns:
         Root status per agent.
     """
     scenario = Loader(default_registry(())).load_scenario(str(path), overrides=list(overrides))
-    runner = Runner(scenario, seed=seed, on_tick=on_tick)
+    runner = Runner(scenario, seed=seed, on_tick=on_tick, trace_path=trace_path)
     runner.setup()
     try:
         while not runner.finished():

@@ -7,13 +7,29 @@ from __future__ import annotations
 
 import numpy as np
 import py_trees
+import pytest
 
+from bt.trace import read_trace, timeline
 from skills.topology.entanglement import virtual_linking
 
 SEED = 0
 
 
-def test_basket_carry_meets_design_section_8_from_physics(kit):
+def _reproducible(path: str) -> dict:
+    """What a seed must fix in a trace: the summary without its wall-clock figures, and every leaf start,
+    end and barrier event with its tick."""
+    records = read_trace(path)
+    summary = {key: value for key, value in records[-1].items() if key != "wall"}
+    events = {
+        agent: [(e.tick, e.what, e.subject, e.detail) for e in agent_events]
+        for agent, agent_events in timeline(records).items()
+    }
+    return {"summary": summary, "events": events}
+
+
+@pytest.fixture(scope="module")
+def demo_run(kit, tmp_path_factory) -> dict:
+    """The demo on SEED, with ground truth read on every tick and its trace."""
     ticks: list[dict] = []
 
     def on_tick(runner) -> None:
@@ -39,10 +55,20 @@ def test_basket_carry_meets_design_section_8_from_physics(kit):
         team = py_trees.blackboard.Blackboard.get("/shared/team")
         final["secure_at"] = {agent: team[agent].get("secure_at") for agent in ("left", "right")}
 
+    trace = str(tmp_path_factory.mktemp("demo") / "first.jsonl")
     roots = kit.run_scenario(
-        kit.REPO / "trees" / "basket_carry.yaml", seed=SEED, on_tick=on_tick, inspect=inspect
+        kit.REPO / "trees" / "basket_carry.yaml",
+        seed=SEED,
+        on_tick=on_tick,
+        inspect=inspect,
+        trace_path=trace,
     )
-    assert roots == {"left": "SUCCESS", "right": "SUCCESS"}
+    return {"roots": roots, "ticks": ticks, "final": final, "trace": trace}
+
+
+def test_basket_carry_meets_design_section_8_from_physics(demo_run):
+    ticks, final = demo_run["ticks"], demo_run["final"]
+    assert demo_run["roots"] == {"left": "SUCCESS", "right": "SUCCESS"}
 
     positions = np.array([tick["transform"][:3, 3] for tick in ticks])
     rest = positions[0]
@@ -86,3 +112,14 @@ def test_basket_carry_meets_design_section_8_from_physics(kit):
     assert np.linalg.norm(positions[-1] - positions[-10]) < 0.002
     assert np.hypot(*(positions[-1, :2] - final["goal"])) < 0.15
     assert not any(last["touching"])
+
+
+def test_a_seed_fixes_the_demo_run(kit, demo_run, tmp_path):
+    """No wall-clock budget decides what the agents compute: the same seed gives the same run (every leaf
+    start and end, every barrier event at the same tick, the same summary and criteria)."""
+    trace = str(tmp_path / "second.jsonl")
+    kit.run_scenario(kit.REPO / "trees" / "basket_carry.yaml", seed=SEED, trace_path=trace)
+    first, second = _reproducible(demo_run["trace"]), _reproducible(trace)
+    assert sum(len(events) for events in first["events"].values()) > 20  # a whole carry, not an empty trace
+    assert first["events"] == second["events"]
+    assert first["summary"] == second["summary"]

@@ -121,7 +121,7 @@ def test_connect_grows_a_scored_branch_to_a_reachable_goal_and_the_goal_test_see
         return abs(_closed_linking(chain)) > 0.5
 
     search = HookSearch(problem(), START, np.random.default_rng(9), secure=secure, max_nodes=3000)
-    assert search.connect(goal, seconds=2.0)
+    assert search.connect(goal, iterations=2000)
     assert search.found_secure and search.reason == "secure"  # the branch reaches through the ring
     result = search.result()
     assert abs(_closed_linking(result.chain)) > 0.5
@@ -130,6 +130,46 @@ def test_connect_grows_a_scored_branch_to_a_reachable_goal_and_the_goal_test_see
             assert segment_distances(planar_arm(a + t * (b - a)), ring(), closed_b=True).min() > 0.01
     with pytest.raises(ValueError, match="joint limits"):
         search.connect(np.array([9.0, 0.0, 0.0]))
+
+
+def test_a_seed_fixes_a_search_with_connect_and_path_repair():
+    """Budgets are counts, not wall time: two searches from the same seed, each connecting to a hint and
+    repairing refused paths, grow the same tree and end on the same node."""
+    from skills.topology.hook_search import HookSearch
+
+    reference = hook_search(problem(), START, np.random.default_rng(3), max_nodes=3000)
+    hint = reference.path[1]
+
+    def secure(chain: np.ndarray) -> bool:
+        return abs(_closed_linking(chain)) > 0.5
+
+    def path_check(sweep: np.ndarray) -> bool:  # refuses long tree paths: secure nodes need repairs
+        return sweep.shape[0] <= 30
+
+    def run() -> HookSearch:
+        search = HookSearch(
+            problem(),
+            START,
+            np.random.default_rng(11),
+            secure=secure,
+            path_check=path_check,
+            path_repair=200,
+            max_nodes=3000,
+            stop_on_plateau=False,
+        )
+        search.connect(hint, iterations=200)
+        while not search.step(200):
+            pass
+        return search
+
+    first, second = run(), run()
+    assert first.found_secure and first.goal_stats["repaired"] >= 1  # connect, rounds and a repair ran
+    assert first.count == second.count
+    assert np.array_equal(first.configs, second.configs)
+    assert np.array_equal(first.scores, second.scores)
+    assert first.goal_stats == second.goal_stats
+    assert np.array_equal(first.result().path, second.result().path)
+    assert first.rng.bit_generator.state == second.rng.bit_generator.state
 
 
 def test_attract_draws_samples_near_the_hint():

@@ -38,6 +38,9 @@ Sequence:
                 # Both forearms at the same gap below the handle (8 mm): the lifted basket hangs from the
                 # higher one, and with 1.5-2 cm difference one robot carried it alone (arm share < 3 %).
                 hook_height_tolerance: 0.008
+                # RRT-Connect iterations (not wall time: a seed fixes the run) to re-plan a refused path to a
+                # secure node or to connect to the partner's mirrored plan; 200 ~ the former 0.15 s budget
+                path_repair_iterations: 200
     - SecureCheck: {loop: "{/shared/loop}", team: "{/shared/team}", team_out: "{/shared/team}", secure: "{/shared/secure}"}
     - Sync:
         barrier: lift
