@@ -882,14 +882,19 @@ class Entangle(_TeamLeaf, register=False):
         return self._update_follow()
 
     def terminate(self, new_status: Status) -> None:
-        # Tell partners this attempt ended without a hook (they may be waiting for this agent's plan or hook).
+        # Tell partners this attempt ended without a hook (they may be waiting for this agent's plan or hook):
+        # on FAILURE, or when halted while still RUNNING. py_trees 2.6's stop() calls terminate() before it
+        # sets self.status, so self.status is still the attempt's outcome here; a composite that is
+        # interrupted or re-entered later calls stop(INVALID) on an Entangle that already succeeded, which is
+        # not giving up (and one that failed published already).
+        halted_running = new_status == Status.INVALID and self.status == Status.RUNNING
         if (
-            new_status in (Status.FAILURE, Status.INVALID)
+            (new_status == Status.FAILURE or halted_running)
             and self.robot is not None
             and self.clock is not None
+            and getattr(self, "phase", None) is not None
         ):
-            if getattr(self, "phase", None) is not None:
-                self._publish(abandoned_at=float(self.clock.now))
+            self._publish(abandoned_at=float(self.clock.now))
 
     def _start_following(self, path: np.ndarray, gli_value: float, wait_for: str | None = None) -> None:
         """Follow ``path``; with ``wait_for``, only once that partner has hooked (the paths were checked

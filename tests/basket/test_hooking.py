@@ -43,6 +43,16 @@ def hooked(kit):
             for agent in AGENTS
         ]
         statuses = harness.run(leaves, max_time=15.0)
+        ended = {
+            agent: "abandoned_at" in py_trees.blackboard.Blackboard.get("/shared/team")[agent]
+            for agent in AGENTS
+        }
+        for leaf in leaves:  # as py_trees does when a composite above is interrupted or re-entered
+            leaf.stop(Status.INVALID)
+        halted = {
+            agent: "abandoned_at" in py_trees.blackboard.Blackboard.get("/shared/team")[agent]
+            for agent in AGENTS
+        }
         checks = [harness.leaf(SecureCheck, agent, loop=loop, **_team_ports()) for agent in AGENTS]
         check_statuses = harness.run(checks, max_time=2.0)
         yield {
@@ -51,10 +61,19 @@ def hooked(kit):
             "loop": loop,
             "rest": rest,
             "entangle": statuses,
+            "abandoned_after_success": [ended, halted],
             "check": check_statuses,
         }
     finally:
         world.close()
+
+
+def test_a_halted_entangle_that_succeeded_did_not_give_up(hooked):
+    """stop(INVALID) on an Entangle that ended SUCCESS (a composite re-entered) publishes no abandoned_at."""
+    assert hooked["entangle"] == [Status.SUCCESS, Status.SUCCESS]
+    ended, halted = hooked["abandoned_after_success"]
+    assert ended == {"left": False, "right": False}
+    assert halted == {"left": False, "right": False}
 
 
 def test_entangle_reaches_secure_entanglement_on_a_fixed_loop(hooked):
@@ -148,6 +167,12 @@ def test_entangle_fails_with_the_reason_when_its_partner_gives_up(lifted):
     assert team["right"]["abandoned_at"] == pytest.approx(harness.clock.now)
     with pytest.raises(RuntimeError, match="right gave up its entangling attempt"):
         leaves[0].tick_once()
+    # Halted while still searching (stop(INVALID) on a RUNNING leaf) is giving up too.
+    assert "abandoned_at" not in py_trees.blackboard.Blackboard.get("/shared/team")["left"]
+    leaves[0].stop(Status.INVALID)
+    assert py_trees.blackboard.Blackboard.get("/shared/team")["left"]["abandoned_at"] == pytest.approx(
+        harness.clock.now
+    )
     # A new attempt of the partner clears the flag: the next search does not fail on the old one.
     harness.step_for(0.05)
     retried = [harness.leaf(Entangle, agent, loop=lifted["loop"], **_team_ports()) for agent in AGENTS]
