@@ -148,8 +148,9 @@ class CollisionStandIn:
 
     The copies have no collision shape (physics never sees them) and are transparent except during a
     capture of a camera that uses them: ``show`` poses them at the body's links and hides the body's own
-    visual shapes, ``hide`` undoes both (restoring the colours read in ``show``), so recordings and other
-    cameras still see the body as it is.
+    visual shapes, ``hide`` undoes both (restoring, shape by shape, the colours the body had when the stand-in
+    was made), so recordings and other cameras still see the body as it is. Colour changes made to the body
+    after that are undone by the next ``hide``.
 
     Args:
         world: The world the body lives in.
@@ -201,31 +202,48 @@ class CollisionStandIn:
                     physicsClientId=client,
                 )
                 self.copies.append((link, copy))
-        self._saved_colours: list[tuple[int, list[float]]] = []
+        # The body's colours, read once: after a per-shape change pybullet's getVisualShapeData reports a
+        # link's last colour set for all its shapes, so colours read again in a later ``show`` would be wrong.
+        #: (link index, shape index within the link, rgba) per visual shape of the body.
+        self.body_colours: list[tuple[int, int, list[float]]] = []
+        shapes_per_link: dict[int, int] = {}
+        for shape in p.getVisualShapeData(self.body_id, physicsClientId=client):
+            link = int(shape[1])
+            index = shapes_per_link.get(link, 0)
+            shapes_per_link[link] = index + 1
+            self.body_colours.append((link, index, list(shape[7])))
+        self._body_links = sorted(shapes_per_link)
+        self._shown = False
 
     def show(self) -> None:
         """Pose the copies at the body's links (inertial frames, as collision shapes are given) and hide the body."""
         client = self.world.client
         joints = [link for link in self._links if link >= 0]
-        states = p.getLinkStates(self.body_id, joints, physicsClientId=client) if joints else []
+        # Forward kinematics now rather than the link states pybullet stored at the last step (this build
+        # refreshes them on a joint reset too, but that is not documented behaviour).
+        states = (
+            p.getLinkStates(self.body_id, joints, computeForwardKinematics=True, physicsClientId=client)
+            if joints
+            else []
+        )
         base = p.getBasePositionAndOrientation(self.body_id, physicsClientId=client)
         for link, copy in self.copies:
             position, orientation = base if link < 0 else states[link][:2]
             p.resetBasePositionAndOrientation(copy, position, orientation, physicsClientId=client)
             p.changeVisualShape(copy, -1, rgbaColor=list(self.rgba), physicsClientId=client)
-        self._saved_colours = [
-            (int(shape[1]), list(shape[7]))
-            for shape in p.getVisualShapeData(self.body_id, physicsClientId=client)
-        ]
-        for link, _ in self._saved_colours:
+        for link in self._body_links:  # without a shape index: every shape of the link
             p.changeVisualShape(self.body_id, link, rgbaColor=[1.0, 1.0, 1.0, 0.0], physicsClientId=client)
+        self._shown = True
 
     def hide(self) -> None:
-        """Make the copies transparent again and give the body back its colours."""
+        """Make the copies transparent again and give the body back its colours, shape by shape."""
         client = self.world.client
-        for link, colour in self._saved_colours:
-            p.changeVisualShape(self.body_id, link, rgbaColor=colour, physicsClientId=client)
-        self._saved_colours = []
+        if self._shown:
+            for link, index, colour in self.body_colours:
+                p.changeVisualShape(
+                    self.body_id, link, shapeIndex=index, rgbaColor=colour, physicsClientId=client
+                )
+            self._shown = False
         for _, copy in self.copies:
             p.changeVisualShape(copy, -1, rgbaColor=[*self.rgba[:3], 0.0], physicsClientId=client)
 

@@ -203,3 +203,53 @@ def test_collision_stand_in_replaces_the_arm_in_its_cameras_only():
         )
         with pytest.raises(ValueError, match="another world"), World(scene="empty", seed=1) as other:
             Camera(other, **view).render_collision_geometry(stand_in)
+
+
+def test_collision_stand_in_restores_every_visual_shape_of_a_link_and_poses_after_a_reset():
+    from bt.sim.camera import CollisionStandIn
+
+    with World(scene="empty", seed=0) as world:
+        client = world.client
+        # One link with two visual shapes of different colours: a red box and a green one beside it.
+        centres = [[0.0, -0.15, 0.0], [0.0, 0.15, 0.0]]
+        visual = p.createVisualShapeArray(
+            [p.GEOM_BOX, p.GEOM_BOX],
+            halfExtents=[[0.1, 0.1, 0.1]] * 2,
+            rgbaColors=[[1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0]],
+            visualFramePositions=centres,
+            physicsClientId=client,
+        )
+        collision = p.createCollisionShapeArray(
+            [p.GEOM_BOX, p.GEOM_BOX],
+            halfExtents=[[0.1, 0.1, 0.1]] * 2,
+            collisionFramePositions=centres,
+            physicsClientId=client,
+        )
+        body = p.createMultiBody(0.0, collision, visual, [0.0, 0.0, 0.5], physicsClientId=client)
+        view = {"width": 160, "height": 120, "eye": (1.2, 0.0, 0.5), "target": (0.0, 0.0, 0.5)}
+        plain, standing = Camera(world, **view), Camera(world, **view)
+        stand_in = CollisionStandIn(world, body)
+        standing.render_collision_geometry(stand_in)
+        before = plain.capture()
+        for _ in range(2):  # twice: the second show must not read colours the first hide left behind
+            standing.capture()
+        after = plain.capture()
+        np.testing.assert_array_equal(before.rgb, after.rgb)
+        # The camera looks along -x: the red box (-y) is on the image's left, the green one (+y) on its right.
+        left, right = before.rgb[60, 65].astype(int), before.rgb[60, 95].astype(int)
+        assert left[0] > 100 > left[1] and right[1] > 100 > right[0]
+
+    with World(scene="empty", seed=0) as world:
+        arm = world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
+        world.ready()
+        view = {"width": 160, "height": 120, "eye": (1.3, -0.9, 0.9), "target": (0.0, 0.0, 0.45)}
+        plain, standing = Camera(world, **view), Camera(world, **view)
+        stand_in = CollisionStandIn(world, arm.body_id)
+        standing.render_collision_geometry(stand_in)
+        standing.capture()
+        # Bend the shoulder and elbow without a physics step: the copies must follow the reset joints. (This
+        # pybullet build updates link states on a joint reset already; show asks for forward kinematics anyway.)
+        arm.reset_joint_positions({"panda_joint2": 0.9, "panda_joint4": -1.2})
+        real = plain.capture().body_ids == arm.body_id
+        hull = standing.capture().body_ids == arm.body_id
+        assert (real & hull).sum() / (real | hull).sum() > 0.85
