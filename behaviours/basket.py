@@ -24,7 +24,7 @@ from skills.control.formation import FormationGains, TrapezoidProfile, formation
 from skills.perception.pointcloud import euclidean_clusters, voxel_downsample
 from skills.topology.entanglement import Manipulator, interior_radius, secure_entanglement, secure_pair
 from skills.topology.hook_search import EigenEntanglement, HookProblem, HookSearch
-from skills.topology.loop_geometry import fit_plane, loop_geometry, split_loop_edges
+from skills.topology.loop_geometry import fit_plane, handle_vertices, loop_geometry, split_loop_edges
 from skills.topology.loops import extract_loops
 from skills.topology.scoring import EntanglementWeights
 from skills.topology.writhe import clearance, segment_distances_batch
@@ -431,7 +431,7 @@ class Scan(_TeamLeaf, register=False):
         Raises:
             RuntimeError: Fewer than 3 handle vertices, or collinear ones (no handle plane).
         """
-        handle = loop[loop[:, 2] > loop[:, 2].min() + self.get_input("handle_rise")]
+        handle = loop[handle_vertices(loop, self.get_input("handle_rise"))]
         if handle.shape[0] < 3:
             raise RuntimeError(f"the loop has {handle.shape[0]} vertices above its lowest: no handle to fit")
         try:
@@ -446,7 +446,7 @@ class Scan(_TeamLeaf, register=False):
         axis = np.linalg.svd(flat - centre, full_matrices=False)[2][0]
         along = (flat - centre) @ axis
         lateral_axis = np.array([-axis[1], axis[0]])
-        arch = loop[:, 2] > loop[:, 2].min() + 0.03
+        arch = handle_vertices(loop, self.get_input("handle_rise"))
         middle = centre + 0.5 * (along.max() + along.min()) * axis
         if np.any(arch):
             middle = middle + ((flat[arch] - middle) @ lateral_axis).mean() * lateral_axis
@@ -467,11 +467,15 @@ class _HookFrame:
     """Where an arm chain hooks a loop: along the handle and below it, in the loop's plane.
 
     The plane is fitted to the loop; its horizontal in-plane direction is the handle's axis, origin at the
-    middle of the loop's extent along it; the handle part is the loop's vertices more than ``rise`` above its
-    lowest one, its height along the axis interpolated between them.
+    middle of the loop's extent along it; the handle part is the loop's vertices more than ``rise`` (m) above
+    its lowest one (:func:`handle_vertices`, as Scan's ``handle_rise``), its height along the axis
+    interpolated between them.
+
+    Raises:
+        ValueError: A horizontal loop (no handle axis), or fewer than 2 handle vertices (no handle span).
     """
 
-    def __init__(self, loop: np.ndarray, rise: float = 0.03) -> None:
+    def __init__(self, loop: np.ndarray, rise: float) -> None:
         self.centroid, self.normal, _ = fit_plane(loop)
         axis = np.cross(self.normal, [0.0, 0.0, 1.0])
         if np.linalg.norm(axis) < 1e-6:
@@ -479,7 +483,12 @@ class _HookFrame:
         self.axis = axis / np.linalg.norm(axis)
         along = (loop - self.centroid) @ self.axis
         self.middle = 0.5 * (along.max() + along.min())
-        handle = loop[:, 2] > loop[:, 2].min() + rise
+        handle = handle_vertices(loop, rise)
+        if np.count_nonzero(handle) < 2:
+            raise ValueError(
+                f"the loop has {np.count_nonzero(handle)} vertices more than {rise} m above its lowest: "
+                "no handle to hook under (need >= 2)"
+            )
         order = np.argsort(along[handle])
         self.handle_along = along[handle][order] - self.middle
         self.handle_height = loop[handle, 2][order]
@@ -663,6 +672,12 @@ class Entangle(_TeamLeaf, register=False):
             default_value=0.0,
             description="largest difference (m) between the agents' gaps from forearm to handle (0: unchecked)",
         ),
+        "handle_rise": PortInformation(
+            float,
+            required=False,
+            default_value=0.03,
+            description="loop vertices this far above its lowest are the handle (m), as Scan's handle_rise",
+        ),
     }
     OUTPUT_PORTS = {
         **_team_out_port(),
@@ -754,7 +769,8 @@ class Entangle(_TeamLeaf, register=False):
         self.partner_chains = partners
         self.r_int = interior_radius(loop)
         self.hook_margin = float(self.get_input("hook_margin"))
-        self.hook_frame = _HookFrame(loop)
+        tolerance = float(self.get_input("hook_height_tolerance"))
+        self.hook_frame = _HookFrame(loop, self.get_input("handle_rise")) if tolerance > 0 else None
         self.fk = fk
         self.side = side
         self.published = False
@@ -856,6 +872,8 @@ class Entangle(_TeamLeaf, register=False):
         tolerance = self.get_input("hook_height_tolerance")
         if tolerance <= 0:
             return True
+        if self.hook_frame is None:
+            raise RuntimeError("hook_frame is built whenever hook_height_tolerance > 0")
         mine, theirs = self.hook_frame.hook(chain), self.hook_frame.hook(plan)
         if mine is None or theirs is None:
             return False

@@ -23,6 +23,7 @@ __all__ = [
     "LoopGeometry",
     "fan_triangles",
     "fit_plane",
+    "handle_vertices",
     "loop_geometry",
     "loop_vertices",
     "split_loop_edges",
@@ -48,6 +49,29 @@ def loop_vertices(loop: object, name: str = "loop") -> NDArray[np.float64]:
     if not np.all(np.isfinite(vertices)):
         raise ValueError(f"{name} contains NaN or infinite coordinates")
     return vertices
+
+
+def handle_vertices(loop: object, rise: float) -> NDArray[np.bool_]:
+    """Which vertices of a loop around a handle belong to the handle: more than ``rise`` above the lowest.
+
+    A handle over an opening arches up from the rim; the loop closes low, along or under the rim, so the
+    vertices well above its lowest point are the handle part (world z up).
+
+    Args:
+        loop: (k, 3) loop vertices (world, m), or an object with ``.vertices``.
+        rise: Height (m) above the loop's lowest vertex beyond which a vertex is on the handle; >= 0.
+
+    Returns:
+        (k,) mask of the handle vertices (possibly none: the caller decides how many it needs).
+
+    Raises:
+        ValueError: A negative or non-finite ``rise``, or bad loop vertices.
+    """
+    vertices = loop_vertices(loop)
+    if not np.isfinite(rise) or rise < 0:
+        raise ValueError(f"rise must be a finite height >= 0 m, got {rise}")
+    heights = vertices[:, 2]
+    return heights > heights.min() + rise
 
 
 def fit_plane(points: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:

@@ -136,7 +136,7 @@ def test_a_lone_agent_waits_for_its_partner_then_fails():
 
 def test_hook_frame_measures_where_a_forearm_crosses_under_the_handle_and_its_gap():
     """Entangle's level-hooks test reads the forearm's distance along the handle and its gap below it."""
-    frame = _HookFrame(handle_loop())
+    frame = _HookFrame(handle_loop(), 0.03)
     for side in (-1.0, 1.0):
         along, gap = frame.hook(arm_chain(side, -side))
         assert abs(along) == pytest.approx(0.089, abs=1e-3)
@@ -148,5 +148,9 @@ def test_hook_frame_measures_where_a_forearm_crosses_under_the_handle_and_its_ga
     assert frame.hook(above) is None
     with pytest.raises(ValueError, match="horizontal"):
         _HookFrame(
-            np.column_stack([np.cos(np.linspace(0, 6, 12)), np.sin(np.linspace(0, 6, 12)), np.zeros(12)])
+            np.column_stack([np.cos(np.linspace(0, 6, 12)), np.sin(np.linspace(0, 6, 12)), np.zeros(12)]),
+            0.03,
         )
+    # A rise above the arch's top leaves no handle vertices: a clear error, not an IndexError in hook().
+    with pytest.raises(ValueError, match="0 vertices more than 0.5 m above its lowest"):
+        _HookFrame(handle_loop(), 0.5)

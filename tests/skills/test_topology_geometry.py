@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.distance import cdist
 
 from skills.topology.escape import escape_volume, escaping_radius
-from skills.topology.loop_geometry import fit_plane, loop_geometry, split_loop_edges
+from skills.topology.loop_geometry import fit_plane, handle_vertices, loop_geometry, split_loop_edges
 
 
 def tilted_circle(count=24, radius=0.5, tilt=0.4, center=(0.2, -0.1, 0.8), angles=None):
@@ -72,6 +72,21 @@ def test_vertical_split_gives_each_agent_its_half_of_a_handle():
 
 SQUARE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
 COMPLEX = np.concatenate([SQUARE, [[0.5, 0.5, 1.0], [2.0, 0.5, 0.0]]])
+
+
+def test_handle_vertices_are_those_above_the_rise():
+    """An arch 0.12 m high over a straight closing part: the handle is the arch above the rise."""
+    t = np.linspace(0.0, np.pi, 13)
+    arch = np.column_stack([0.12 * np.cos(t), np.zeros_like(t), 0.2 + 0.12 * np.sin(t)])
+    closing = np.column_stack([np.linspace(-0.09, 0.09, 5), np.zeros(5), np.full(5, 0.2)])
+    loop = np.vstack([arch, closing])
+    mask = handle_vertices(loop, 0.03)
+    expected = loop[:, 2] > 0.23
+    assert np.array_equal(mask, expected) and 0 < mask.sum() < 13
+    assert handle_vertices(loop, 1e-3).sum() == 11  # all but the arch's two ends and the closing part
+    assert not handle_vertices(loop, 0.2).any()  # above the arch's top: none
+    with pytest.raises(ValueError, match="rise"):
+        handle_vertices(loop, -0.01)
 
 
 def test_escaping_radius_on_a_small_complex_by_hand():
