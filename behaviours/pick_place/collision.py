@@ -127,8 +127,10 @@ class WorkcellChecker:
         """(m,) True where the held object's balls at each of the (m, 7) configurations touch nothing."""
         assert self._held_balls is not None
         balls = self._held_balls
-        centres = np.array(
-            [balls.centres_world(self.model.transform_ee_to_world(q)) for q in qs]
+        # Forward kinematics per configuration (pinocchio has no batch call), the balls moved all at once.
+        poses = np.stack([self.model.transform_ee_to_world(q) for q in qs])  # (m, 4, 4)
+        centres = (
+            np.einsum("mij,bj->mbi", poses[:, :3, :3], balls.centres_ee) + poses[:, None, :3, 3]
         )  # (m, b, 3)
         flat = centres.reshape(-1, 3)
         radii = np.tile(balls.radii, len(qs))
