@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, PortInformation
-from scipy.spatial.distance import cdist
 
 from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
 from skills.perception.pointcloud import euclidean_clusters, voxel_downsample
@@ -27,7 +26,7 @@ from skills.topology.hook_search import EigenEntanglement, HookProblem, HookSear
 from skills.topology.loop_geometry import fit_plane, handle_vertices, loop_geometry, split_loop_edges
 from skills.topology.loops import extract_loops
 from skills.topology.scoring import EntanglementWeights
-from skills.topology.writhe import clearance, segment_distances_batch
+from skills.topology.writhe import segment_distances_batch, segment_distances_paired
 
 #: Radius (m) of each segment of a NAO arm chain (torso -> shoulder -> elbow -> wrist -> hand tip) for
 #: clearance checks; the first segment lies inside the torso.
@@ -824,35 +823,39 @@ class Entangle(_TeamLeaf, register=False):
         clearance_needed = self.get_input("path_margin")
         return all(segment_distances_batch(sweep, plan).min() > clearance_needed for plan in plans.values())
 
-    def _preliminary_with_partners(self, chains: np.ndarray) -> np.ndarray:
-        """(K,) necessary conditions of :meth:`_secure_with_partners` for K chains at once: with some
-        partner plan, Alg. 3's preliminary hook (internal vertices beyond r_int of the other's ends) and
-        the partner clearance."""
-        ok = np.zeros(chains.shape[0], dtype=bool)
+    def _preliminary_hooks(self, chains: np.ndarray, others: np.ndarray) -> np.ndarray:
+        """(K,) True where chain k and ``others[k]`` (or one (n, 3) chain for all) pass Alg. 3's preliminary
+        hook (each one's internal vertices farther than r_int + ``hook_margin`` from the other's ends) and
+        keep ``partner_margin`` apart; batched (one segment-distance call for all survivors)."""
+        others = np.broadcast_to(others, (chains.shape[0], *np.shape(others)[-2:]))
         needed = self.r_int + self.hook_margin
-        margin = self.get_input("partner_margin")
+        mine_to_ends = np.linalg.norm(chains[:, 1:-1, None, :] - others[:, None, [0, -1], :], axis=3)
+        ends_to_other = np.linalg.norm(others[:, 1:-1, None, :] - chains[:, None, [0, -1], :], axis=3)
+        ok = np.minimum(mine_to_ends.min(axis=(1, 2)), ends_to_other.min(axis=(1, 2))) > needed
+        if np.any(ok):
+            survivors = np.flatnonzero(ok)
+            apart = segment_distances_paired(chains[survivors], others[survivors]).min(axis=(1, 2))
+            ok[survivors[apart <= self.get_input("partner_margin")]] = False
+        return ok
+
+    def _preliminary_with_partners(self, chains: np.ndarray) -> np.ndarray:
+        """(K,) filter before :meth:`_secure_with_partners` for K chains at once: with some partner plan,
+        :meth:`_preliminary_hooks`. It is a necessary condition of that goal test, which applies the same
+        tests before calling ``secure_pair`` (not of ``secure_pair`` alone: that can also return True
+        through ``secure_single``, one arm secure by itself, which the goal test does not accept)."""
+        ok = np.zeros(chains.shape[0], dtype=bool)
         for plan in self._partner_plans().values():
-            mine_to_ends = np.linalg.norm(chains[:, 1:-1, None, :] - plan[None, None, [0, -1], :], axis=3)
-            ends_to_plan = np.linalg.norm(chains[:, [0, -1], None, :] - plan[None, None, 1:-1, :], axis=3)
-            spread = np.minimum(mine_to_ends.min(axis=(1, 2)), ends_to_plan.min(axis=(1, 2)))
-            candidate = spread > needed
-            if np.any(candidate):
-                apart = segment_distances_batch(chains[candidate], plan).min(axis=(1, 2)) > margin
-                candidate[np.flatnonzero(candidate)[~apart]] = False
-            ok |= candidate
+            ok |= self._preliminary_hooks(chains, plan)
         return ok
 
     def _secure_with_partners(self, chain: np.ndarray) -> bool:
+        """Goal test: with some partner's plan, the preliminary hook and clearance
+        (:meth:`_preliminary_hooks`), level hooks, then Alg. 3 (``secure_pair``)."""
         plans = self._partner_plans()
         if not plans:
             return False
-        margin = self.get_input("partner_margin")
         for name, plan in plans.items():
-            # Alg. 3's preliminary hook first (cheap): internal vertices beyond r_int of the other's ends.
-            spread = min(cdist(chain[1:-1], plan[[0, -1]]).min(), cdist(plan[1:-1], chain[[0, -1]]).min())
-            if spread <= self.r_int + self.hook_margin:
-                continue
-            if clearance(chain, plan) <= margin:
+            if not self._preliminary_hooks(chain[None], plan)[0]:
                 continue
             if not self._hooks_level(chain, plan):
                 continue
@@ -946,24 +949,12 @@ class Entangle(_TeamLeaf, register=False):
         return maps
 
     def _mirror_compatible(self, chains: np.ndarray) -> np.ndarray:
-        """(K,) True where a chain and its mirror image at every partner pass the preliminary hook and the
-        partner clearance (the batched part of :meth:`_secure_with_partners`)."""
+        """(K,) True where a chain and its mirror image at every partner pass :meth:`_preliminary_hooks`
+        (the batched part of :meth:`_secure_with_partners`)."""
         ok = np.ones(chains.shape[0], dtype=bool)
-        needed = self.r_int + self.hook_margin
-        margin = self.get_input("partner_margin")
         for mapping in self.mirrors.values():
             mirrored = chains @ mapping[:3, :3].T + mapping[:3, 3]
-            spread = np.minimum(
-                np.linalg.norm(chains[:, 1:-1, None, :] - mirrored[:, None, [0, -1], :], axis=3).min(
-                    axis=(1, 2)
-                ),
-                np.linalg.norm(mirrored[:, 1:-1, None, :] - chains[:, None, [0, -1], :], axis=3).min(
-                    axis=(1, 2)
-                ),
-            )
-            ok &= spread > needed
-            for index in np.flatnonzero(ok):
-                ok[index] = segment_distances_batch(chains[index : index + 1], mirrored[index]).min() > margin
+            ok &= self._preliminary_hooks(chains, mirrored)
         return ok
 
     def _publish_plan(self) -> None:

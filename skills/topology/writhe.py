@@ -46,6 +46,7 @@ __all__ = [
     "gli",
     "segment_distances",
     "segment_distances_batch",
+    "segment_distances_paired",
     "topology_coordinates",
     "writhe_matrix",
     "writhe_matrix_batch",
@@ -358,23 +359,29 @@ def topology_coordinates(
 
 
 def _pairwise_segment_distances(vertices_a: NDArray, vertices_b: NDArray) -> NDArray[np.float64]:
-    """Minimum distance between every segment of ``(..., na + 1, 3)`` and of ``(nb + 1, 3)`` vertices.
+    """Minimum distance between every segment of ``(..., na + 1, 3)`` and of ``(nb + 1, 3)`` vertices, or
+    of ``(..., nb + 1, 3)`` (one curve b per curve a, same leading shape): ``(..., na, nb)``.
 
     Clamped closest-point construction (Ericson, Real-Time Collision Detection §5.1.9). The scalar
     products per segment pair come from matrix products; zero-length segments fall out of the
     general formulas through guarded divisions (a point is a segment with a = 0 or e = 0).
     """
-    origin = vertices_b.mean(axis=0)
+    origin = vertices_b.mean(axis=-2, keepdims=True)
     pa = vertices_a - origin
     pb = vertices_b - origin
     start_a, direction_a = pa[..., :-1, :], np.diff(pa, axis=-2)  # (..., na, 3)
-    start_b, direction_b = pb[:-1], np.diff(pb, axis=0)  # (nb, 3)
+    start_b, direction_b = pb[..., :-1, :], np.diff(pb, axis=-2)  # ([...,] nb, 3)
     a = np.einsum("...k,...k->...", direction_a, direction_a)[..., :, None]
-    e = np.einsum("ik,ik->i", direction_b, direction_b)[None, :]
-    b = direction_a @ direction_b.T
+    e = np.einsum("...k,...k->...", direction_b, direction_b)[..., None, :]
+    b = direction_a @ np.swapaxes(direction_b, -1, -2)
     # offset = start_a - start_b per pair; c = direction_a . offset, f = direction_b . offset
-    c = np.einsum("...k,...k->...", direction_a, start_a)[..., :, None] - direction_a @ start_b.T
-    f = start_a @ direction_b.T - np.einsum("ik,ik->i", direction_b, start_b)[None, :]
+    c = np.einsum("...k,...k->...", direction_a, start_a)[..., :, None] - direction_a @ np.swapaxes(
+        start_b, -1, -2
+    )
+    f = (
+        start_a @ np.swapaxes(direction_b, -1, -2)
+        - np.einsum("...k,...k->...", direction_b, start_b)[..., None, :]
+    )
     tiny = 1e-300
     safe_a = np.maximum(a, tiny)
     safe_e = np.maximum(e, tiny)
@@ -389,9 +396,9 @@ def _pairwise_segment_distances(vertices_a: NDArray, vertices_b: NDArray) -> NDA
     np.clip(t, 0.0, 1.0, out=t)
     squared = np.zeros(b.shape)
     for k in range(3):
-        component = start_a[..., :, None, k] - start_b[None, :, k]
+        component = start_a[..., :, None, k] - start_b[..., None, :, k]
         component += s * direction_a[..., :, None, k]
-        component -= t * direction_b[None, :, k]
+        component -= t * direction_b[..., None, :, k]
         component *= component
         squared += component
     return np.sqrt(squared)
@@ -424,6 +431,29 @@ def segment_distances_batch(
     stacked = _as_chains(chains)
     vertices_b = _as_curve(curve_b, "curve_b", closed=closed_b)
     return _pairwise_segment_distances(stacked, vertices_b)
+
+
+def segment_distances_paired(chains_a: ArrayLike, chains_b: ArrayLike) -> NDArray[np.float64]:
+    """Segment-segment distances of K open chains, each against its own open chain: chain k of a against
+    chain k of b (e.g. a chain and its mirror image), all K pairs in one batch.
+
+    Args:
+        chains_a: (K, m, 3) open chains.
+        chains_b: (K, n, 3) open chains, same frame and unit.
+
+    Returns:
+        (K, m - 1, n - 1) distances.
+
+    Raises:
+        ValueError: Bad shapes, or different K.
+    """
+    stacked_a = _as_chains(chains_a, "chains_a")
+    stacked_b = _as_chains(chains_b, "chains_b")
+    if stacked_a.shape[0] != stacked_b.shape[0]:
+        raise ValueError(
+            f"need as many chains b as chains a, got {stacked_b.shape[0]} and {stacked_a.shape[0]}"
+        )
+    return _pairwise_segment_distances(stacked_a, stacked_b)
 
 
 def clearance(

@@ -8,7 +8,7 @@ import pytest
 from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
 from skills.topology.hook_search import EigenEntanglement, HookProblem, eigen_entanglement, hook_search
 from skills.topology.scoring import EntanglementWeights
-from skills.topology.writhe import gli, segment_distances, segment_distances_batch
+from skills.topology.writhe import gli, segment_distances, segment_distances_batch, segment_distances_paired
 
 RING_CENTRE = np.array([0.25, 0.0, 0.0])
 
@@ -170,6 +170,21 @@ def test_a_seed_fixes_a_search_with_connect_and_path_repair():
     assert first.goal_stats == second.goal_stats
     assert np.array_equal(first.result().path, second.result().path)
     assert first.rng.bit_generator.state == second.rng.bit_generator.state
+
+
+def test_paired_segment_distances_equal_one_pair_at_a_time():
+    """Entangle's batched preliminary test: chain k against its own partner k (a mirror image) in one call."""
+    rng = np.random.default_rng(4)
+    chains = rng.normal(size=(6, 5, 3))
+    partners = chains[:, ::-1] * np.array([-1.0, 1.0, 1.0]) + rng.normal(scale=0.05, size=(6, 5, 3))
+    paired = segment_distances_paired(chains, partners)
+    assert paired.shape == (6, 4, 4)
+    for k in range(6):
+        assert np.allclose(paired[k], segment_distances(chains[k], partners[k]), rtol=0, atol=1e-12)
+    crossing = np.array([[[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]])
+    assert segment_distances_paired(crossing, crossing[:, :, [1, 0, 2]])[0, 0, 0] == pytest.approx(0.0)
+    with pytest.raises(ValueError, match="as many chains"):
+        segment_distances_paired(chains, partners[:2])
 
 
 def test_attract_draws_samples_near_the_hint():
