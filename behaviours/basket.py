@@ -250,9 +250,10 @@ class Scan(_TeamLeaf, register=False):
     of horizontal: the arms pass through horizontally, the seed's approach heuristic from the loop
     normal), the highest one (the arms reach over the object; a tunnel under it is not for them), projected
     onto its handle's plane (``hole_plane``: the closing part of a shortest loop runs along one rim of the
-    opening, an arbitrary side; see :meth:`_in_handle_plane`). Then the plane fit, the vertical split of the loop's edges between the agents (F: E -> A), and the grasp pose: on the
-    loop's long horizontal axis, ``stand_off`` from its centre at this agent's end, facing the centre,
-    shifted ``sideways`` so the hooking arm's shoulder is beside the loop plane.
+    opening, an arbitrary side; see :meth:`_in_handle_plane`). Then the plane fit, the vertical split of
+    the loop's edges between the agents (F: E -> A), and the grasp pose: on the loop's long horizontal
+    axis, ``stand_off`` from its centre at this agent's end, facing the centre, shifted ``sideways`` so the
+    hooking arm's shoulder is beside the loop plane.
     """
 
     INPUT_PORTS = {
@@ -651,7 +652,8 @@ class Entangle(_TeamLeaf, register=False):
             required=False,
             default_value=200,
             description="RRT-Connect iterations to re-plan the path to a secure node whose tree path nears a "
-            "partner's plan, and to connect to a partner's mirrored plan (200 ~ the former 0.15 s at low load)",
+            "partner's plan, and to connect to a partner's mirrored plan (200 ~ the former 0.15 s at low "
+            "load)",
         ),
         "mirror_plans": PortInformation(
             bool,

@@ -207,7 +207,8 @@ def main() -> int:
         "--eigen-entry-iterations",
         type=int,
         default=0,
-        help="RRT-Connect iterations to enter the subspace around the mean (0: the subspace through the start)",
+        help="RRT-Connect iterations to enter the subspace around the mean (0: the subspace through the "
+        "start)",
     )
     args = parser.parse_args()
     print(f"basket carry bench: {args.seeds} seeds; machine load {os.getloadavg()[0]:.1f} (2 cores, shared)")

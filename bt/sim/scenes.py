@@ -16,7 +16,6 @@ from bt.sim.camera import Camera
 from bt.sim.options import OptionSpec, resolve_options
 from bt.sim.robots.panda import CAMERA_VIEWS
 from bt.sim.transforms import matrix_to_pose, quaternion_yaw
-from skills.topology.entanglement import Manipulator, secure_entanglement, virtual_linking
 
 if TYPE_CHECKING:
     from bt.sim.robots.base import Robot
@@ -297,6 +296,9 @@ class BasketCarryScene(Scene):
         The hole is the handle's inner edge (its centre line moved the handle radius toward the loop's
         centroid), closed straight across under the arch: the boundary an arm passes, as a scan sees it.
         """
+        # Imported here, not at module level: only this criterion of this scene needs the topology skills.
+        from skills.topology.entanglement import Manipulator, secure_entanglement, virtual_linking
+
         line = self.basket.handle_centerline()
         inward = line.mean(axis=0) - line
         inward /= np.linalg.norm(inward, axis=1, keepdims=True)
@@ -327,6 +329,9 @@ class BasketCarryScene(Scene):
         basket (any direction) that came from legs: kinematically posed legs have no force limit, so a leg
         that pushes or bears the basket shows here. ``basket_secure_at_lift`` is Algorithm 3 on the true arm
         chains and handle in the first step the basket is 1 cm up (False if it never rose), with its reason.
+        It reuses the agents' own Alg. 3 implementation (``skills.topology.entanglement``), so it checks the
+        true chains and hole, not that implementation: the independent checks of the carry are the physical
+        criteria (arm support shares, tilt, leg force share, lift, drop).
         """
         position = self._basket_position() if self._start is not None else np.zeros(3)
         start = self._start if self._start is not None else position
