@@ -247,8 +247,8 @@ def test_collision_stand_in_restores_every_visual_shape_of_a_link_and_poses_afte
         stand_in = CollisionStandIn(world, arm.body_id)
         standing.render_collision_geometry(stand_in)
         standing.capture()
-        # Bend the shoulder and elbow without a physics step: the copies must follow the reset joints. (This
-        # pybullet build updates link states on a joint reset already; show asks for forward kinematics anyway.)
+        # Bend the shoulder and elbow without a physics step: the copies must follow the reset joints (this
+        # pybullet build refreshes the stored link states on a joint reset).
         arm.reset_joint_positions({"panda_joint2": 0.9, "panda_joint4": -1.2})
         real = plain.capture().body_ids == arm.body_id
         hull = standing.capture().body_ids == arm.body_id
