@@ -409,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-sim-time", type=_positive, default=None, help="override world.max_sim_time (s)")
     p.add_argument("--quiet", action="store_true", help="no status line and no summary")
     p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="override a scenario value, e.g. world.options.depth_noise=0.002 (repeatable)")
+                   help="override a scenario value, e.g. world.options.depth_noise_std=0.002 (repeatable)")
     plugin_arg(p)
     p.set_defaults(func=cmd_run)
 

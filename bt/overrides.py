@@ -1,4 +1,4 @@
-"""Command-line overrides of scenario values: ``--set world.options.depth_noise=0.002``.
+"""Command-line overrides of scenario values: ``--set world.options.depth_noise_std=0.002``.
 
 A dotted path addresses a value of the scenario file (``world.seed``, ``world.options.basket_yaw``,
 ``agents.left.blackboard.alpha``, ``shared.goal``). The value is read as a YAML scalar or flow collection
