@@ -27,13 +27,15 @@ from skills.control.ik import damped_pseudoinverse
 from skills.control.model import ArmModel
 
 
-def _spheres(centres_world: np.ndarray, radii: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-    centres = np.atleast_2d(np.asarray(centres_world, float))
+def _spheres(
+    centres: np.ndarray, radii: np.ndarray | float, what: str = "sphere"
+) -> tuple[np.ndarray, np.ndarray]:
+    centres = np.atleast_2d(np.asarray(centres, float))
     if centres.shape[-1] != 3:
-        raise ValueError(f"sphere centres must have shape (k, 3), got {centres.shape}")
+        raise ValueError(f"{what} centres must have shape (k, 3), got {centres.shape}")
     r = np.broadcast_to(np.asarray(radii, float), (len(centres),)).copy()
     if np.any(r < 0):
-        raise ValueError("sphere radii must be >= 0 m")
+        raise ValueError(f"{what} radii must be >= 0 m")
     return centres, r
 
 
@@ -44,12 +46,7 @@ def _points_in_ee_frame(
 
     ``d p / d q = J_v + J_w x (p - p_ee)`` with the world-aligned end-effector Jacobian.
     """
-    points_ee = np.atleast_2d(np.asarray(points_ee, float))
-    if points_ee.shape[-1] != 3:
-        raise ValueError(f"held-object centres must have shape (b, 3), got {points_ee.shape}")
-    r = np.broadcast_to(np.asarray(radii, float), (len(points_ee),)).copy()
-    if np.any(r < 0):
-        raise ValueError("held-object radii must be >= 0 m")
+    points_ee, r = _spheres(points_ee, radii, what="held-object")
     transform = model.transform_ee_to_world(q)
     offsets = points_ee @ transform[:3, :3].T  # (b, 3) from the EE origin, world axes
     jacobian = model.ee_jacobian_world(q)  # (6, nq): linear; angular
