@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 
 import numpy as np
@@ -9,7 +10,7 @@ import pybullet as p
 import pytest
 
 from bt.sim import World
-from bt.sim.camera import Camera
+from bt.sim.camera import Camera, CollisionStandIn
 from bt.sim.objects import add_box
 from bt.sim.transforms import pose_to_matrix
 
@@ -169,16 +170,23 @@ def test_capture_at_another_size_keeps_the_view_and_the_exact_deprojection():
                 camera.capture(size=bad)
 
 
-def test_collision_stand_in_replaces_the_arm_in_its_cameras_only():
-    from bt.sim.camera import CollisionStandIn
+ARM_VIEW = {"width": 160, "height": 120, "eye": (1.3, -0.9, 0.9), "target": (0.0, 0.0, 0.45)}
 
+
+@contextlib.contextmanager
+def _panda_with_stand_in_camera():
+    """A Panda, a plain camera and a camera that renders the arm's collision stand-in, same view."""
     with World(scene="empty", seed=0) as world:
         arm = world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
         world.ready()
-        view = {"width": 160, "height": 120, "eye": (1.3, -0.9, 0.9), "target": (0.0, 0.0, 0.45)}
-        plain, standing = Camera(world, **view), Camera(world, **view)
+        plain, standing = Camera(world, **ARM_VIEW), Camera(world, **ARM_VIEW)
         stand_in = CollisionStandIn(world, arm.body_id)
         standing.render_collision_geometry(stand_in)
+        yield world, arm, plain, standing, stand_in
+
+
+def test_collision_stand_in_replaces_the_arm_in_its_cameras_only():
+    with _panda_with_stand_in_camera() as (world, arm, plain, standing, stand_in):
         before = plain.capture()
         replaced = standing.capture()
         after = plain.capture()
@@ -202,12 +210,10 @@ def test_collision_stand_in_replaces_the_arm_in_its_cameras_only():
             shape[7][3] == 1.0 for shape in p.getVisualShapeData(arm.body_id, physicsClientId=world.client)
         )
         with pytest.raises(ValueError, match="another world"), World(scene="empty", seed=1) as other:
-            Camera(other, **view).render_collision_geometry(stand_in)
+            Camera(other, **ARM_VIEW).render_collision_geometry(stand_in)
 
 
 def test_collision_stand_in_restores_every_visual_shape_of_a_link_and_poses_after_a_reset():
-    from bt.sim.camera import CollisionStandIn
-
     with World(scene="empty", seed=0) as world:
         client = world.client
         # One link with two visual shapes of different colours: a red box and a green one beside it.
@@ -239,13 +245,7 @@ def test_collision_stand_in_restores_every_visual_shape_of_a_link_and_poses_afte
         left, right = before.rgb[60, 65].astype(int), before.rgb[60, 95].astype(int)
         assert left[0] > 100 > left[1] and right[1] > 100 > right[0]
 
-    with World(scene="empty", seed=0) as world:
-        arm = world.add_robot("arm", {"model": "panda", "base": [0, 0, 0, 0]})
-        world.ready()
-        view = {"width": 160, "height": 120, "eye": (1.3, -0.9, 0.9), "target": (0.0, 0.0, 0.45)}
-        plain, standing = Camera(world, **view), Camera(world, **view)
-        stand_in = CollisionStandIn(world, arm.body_id)
-        standing.render_collision_geometry(stand_in)
+    with _panda_with_stand_in_camera() as (world, arm, plain, standing, stand_in):
         standing.capture()
         # Bend the shoulder and elbow without a physics step: the copies must follow the reset joints (this
         # pybullet build refreshes the stored link states on a joint reset).
