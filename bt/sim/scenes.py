@@ -371,11 +371,12 @@ class BasketCarryScene(Scene):
             failed.append("robot_robot_contact_steps")
         if self._max_tilt > self.options["max_tilt_deg"]:
             failed.append("basket_max_tilt_deg")
-        if self.criteria()["basket_min_robot_arm_share"] < self.options["min_robot_arm_share"]:
+        criteria = self.criteria()
+        if criteria["basket_min_robot_arm_share"] < self.options["min_robot_arm_share"]:
             failed.append("basket_min_robot_arm_share")
-        if self.criteria()["basket_leg_force_share"] > self.options["max_leg_force_share"]:
+        if criteria["basket_leg_force_share"] > self.options["max_leg_force_share"]:
             failed.append("basket_leg_force_share")
-        if self.options["require_secure_at_lift"] and not (self._secure_at_lift and self._secure_at_lift[0]):
+        if self.options["require_secure_at_lift"] and not criteria["basket_secure_at_lift"]:
             failed.append("basket_secure_at_lift")
         return failed
 
