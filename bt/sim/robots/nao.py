@@ -22,6 +22,8 @@ from bt.sim.robots.base import Robot
 
 ARM_JOINT_SUFFIXES = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll", "WristYaw")
 LEG_JOINT_SUFFIXES = ("HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
+#: Leg joints in the order the leg pose is kept: left then right, ``LEG_JOINT_SUFFIXES`` each.
+LEG_JOINTS = tuple(f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES)
 #: Torso (base link) heights above the ground (m): crouch kneels (shins flat behind), stand has the
 #: knees slightly bent; straight legs would give 0.333.
 POSTURE_HEIGHTS = {"crouch": 0.215, "stand": 0.33}
@@ -73,9 +75,7 @@ class Nao(Robot):
 
     MODEL: ClassVar[str] = "nao"
     FIXED_BASE: ClassVar[bool] = False
-    KINEMATIC_JOINTS: ClassVar[frozenset[str]] = frozenset(
-        f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES
-    )
+    KINEMATIC_JOINTS: ClassVar[frozenset[str]] = frozenset(LEG_JOINTS)
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "posture": OptionSpec(str, "stand", "initial posture", ("stand", "crouch")),
         "leg_swing": OptionSpec(bool, True, "swing the legs while the base walks (animation only)"),
@@ -168,7 +168,7 @@ class Nao(Robot):
         self.set_arm_targets("right", [rest[j] for j in self.arm_joint_names["right"]])
         # Legs are posed kinematically: no motors (each motor row costs solver time on every
         # iteration), joint states reset every step with the animation's velocity.
-        self._leg_order = [f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES]
+        self._leg_order = list(LEG_JOINTS)
         self._leg_indices = [self.joint(n).index for n in self._leg_order]
         p.setJointMotorControlArray(
             self.body_id,
@@ -286,7 +286,7 @@ class Nao(Robot):
         return float(duration)
 
     def _leg_pose_values(self, swing: float) -> list[float]:
-        """Leg joint positions (rad) in ``_leg_order`` (left then right, ``LEG_JOINT_SUFFIXES`` each)."""
+        """Leg joint positions (rad) in ``LEG_JOINTS`` order."""
         hip, knee, ankle = leg_angles(self._height)
         values: list[float] = []
         for phase in (0.0, math.pi):
@@ -299,8 +299,7 @@ class Nao(Robot):
         return values
 
     def _leg_targets(self, swing: float) -> dict[str, float]:
-        names = [f"{s}{j}" for s in "LR" for j in LEG_JOINT_SUFFIXES]
-        return dict(zip(names, self._leg_pose_values(swing), strict=True))
+        return dict(zip(LEG_JOINTS, self._leg_pose_values(swing), strict=True))
 
     def pre_step(self, dt: float) -> None:
         previous_x, previous_y, previous_yaw = (float(v) for v in self._base_target)
