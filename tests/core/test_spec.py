@@ -11,6 +11,7 @@ import numpy as np
 import py_trees
 import pytest
 
+from bt import barriers
 from bt.catalog import ParallelPolicy
 from bt.errors import SpecErrors
 from bt.registry import default_registry
@@ -379,7 +380,7 @@ def test_a_three_way_cycle_is_reported_and_really_hangs(write, registry, monkeyp
     files = _three_agents("ab", "bc", "ca")
     with pytest.raises(SpecErrors, match=r"barriers a -> b -> c -> a form a cycle"):
         load(registry, write(files))
-    monkeypatch.setattr(Loader, "_check_barrier_cycles", lambda self, orders, barriers: None)
+    monkeypatch.setattr(barriers, "check_barrier_cycles", lambda orders, found, report: None)
     result = Runner(load(registry, write(files))).run()
     assert result.exit_reason == "max_sim_time" and set(result.roots.values()) == {"RUNNING"}
 
