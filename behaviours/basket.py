@@ -17,8 +17,10 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
 
+from bt.context import LeafContext
+from bt.ports import Leaf
 from skills.control.formation import FormationGains, TrapezoidProfile, formation_velocity
 from skills.perception.pointcloud import euclidean_clusters, voxel_downsample
 from skills.topology.entanglement import Manipulator, interior_radius, secure_entanglement, secure_pair
@@ -31,31 +33,6 @@ from skills.topology.writhe import segment_distances_batch, segment_distances_pa
 #: Radius (m) of each segment of a NAO arm chain (torso -> shoulder -> elbow -> wrist -> hand tip) for
 #: clearance checks; the first segment lies inside the torso.
 ARM_SEGMENT_RADII = (0.0, 0.03, 0.028, 0.03)
-
-
-def _handles(kwargs: dict[str, Any], name: str) -> tuple[Any, Any, Any]:
-    robot, clock, agent = kwargs.get("robot"), kwargs.get("clock"), kwargs.get("agent")
-    if robot is None or not hasattr(robot, "arm_joints"):
-        raise RuntimeError(f"{name}: needs a humanoid robot (model 'nao') in a physics world")
-    if clock is None or agent is None:
-        raise RuntimeError(f"{name}: needs the runner's clock and agent context")
-    return robot, clock, agent
-
-
-def _team_port() -> dict[str, PortInformation]:
-    return {
-        "team": PortInformation(
-            dict, required=False, default_value={}, description="the team's shared state ({/shared/team})"
-        )
-    }
-
-
-def _team_out_port() -> dict[str, PortInformation]:
-    return {
-        "team_out": PortInformation(
-            dict, required=False, description="where the team's shared state is written ({/shared/team})"
-        )
-    }
 
 
 class ArmChain:
@@ -192,10 +169,15 @@ def _planar(pose: np.ndarray) -> np.ndarray:
     return transform
 
 
-class _TeamLeaf(BehaviourWithPorts, register=False):
+class _TeamLeaf(Leaf, register=False):
     """Shared plumbing: handles, and publishing this agent's base and hooking chain to the team."""
 
     arm_side = "left"
+    INOUT_PORTS = {
+        "team": PortInformation(
+            dict, required=False, default_value={}, description="the team's shared state ({/shared/team})"
+        )
+    }
 
     def __init__(self, name: str, **kwargs: Any) -> None:
         super().__init__(name=name, **kwargs)
@@ -204,10 +186,11 @@ class _TeamLeaf(BehaviourWithPorts, register=False):
         self.agent_name = ""
         self.rng: np.random.Generator | None = None
 
-    def setup(self, **kwargs: Any) -> None:
-        self.robot, self.clock, agent = _handles(kwargs, self.name)
-        self.agent_name = agent.name
-        self.rng = kwargs.get("rng")
+    def setup(self, context: LeafContext) -> None:
+        self.robot = context.need("robot", "arm_joints")
+        self.clock = context.need("clock")
+        self.agent_name = context.agent.name
+        self.rng = context.rng
 
     def _side(self) -> str:
         side = self.get_input("arm") if "arm" in self.input_ports() else self.arm_side
@@ -225,7 +208,7 @@ class _TeamLeaf(BehaviourWithPorts, register=False):
         )
         entry.update(extra)
         team[self.agent_name] = entry
-        self._set_output("team_out", team)
+        self._set_output("team", team)
         return team
 
     def _partners(self, team: dict, max_age: float | None = None) -> dict[str, dict]:
@@ -257,7 +240,6 @@ class Scan(_TeamLeaf, register=False):
     """
 
     INPUT_PORTS = {
-        **_team_port(),
         "camera": PortInformation(str, required=False, default_value="top", description="head camera name"),
         "views": PortInformation(
             int, required=False, default_value=2, description="agents whose views are merged (>= 1)"
@@ -311,7 +293,6 @@ class Scan(_TeamLeaf, register=False):
         ),
     }
     OUTPUT_PORTS = {
-        **_team_out_port(),
         "loop": PortInformation(
             np.ndarray, required=True, description="(k, 3) loop in the world ({/shared/loop})"
         ),
@@ -348,7 +329,7 @@ class Scan(_TeamLeaf, register=False):
             loop, cloud, owner = self._find_loop(scans, bases)
             team = dict(team)
             team["_scan"] = {"object_cloud": cloud.tolist(), "edge_owner": owner}
-            self._set_output("team_out", team)
+            self._set_output("team", team)
         self._set_output("loop", loop)
         self._set_output("object_cloud", cloud)
         self._set_output("edge_owner", owner)
@@ -517,7 +498,6 @@ class Walk(_TeamLeaf, register=False):
 
     MAX_SPEED = 0.1
     INPUT_PORTS = {
-        **_team_port(),
         "goal": PortInformation(list[float], required=True, description="[x, y, yaw] (m, m, rad)"),
         "speed": PortInformation(float, required=False, default_value=0.08, description="m/s, <= 0.1"),
         "yaw_rate": PortInformation(float, required=False, default_value=0.4, description="rad/s"),
@@ -525,7 +505,6 @@ class Walk(_TeamLeaf, register=False):
         "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
     }
     OUTPUT_PORTS = {
-        **_team_out_port(),
         "error": PortInformation(float, required=False, description="distance left to the goal (m)"),
     }
 
@@ -586,7 +565,6 @@ class Entangle(_TeamLeaf, register=False):
     """
 
     INPUT_PORTS = {
-        **_team_port(),
         "loop": PortInformation(np.ndarray, required=True, description="(k, 3) loop (world, m)"),
         "object_cloud": PortInformation(
             np.ndarray, required=False, default_value=np.zeros((0, 3)), description="obstacle points (m)"
@@ -681,7 +659,6 @@ class Entangle(_TeamLeaf, register=False):
         ),
     }
     OUTPUT_PORTS = {
-        **_team_out_port(),
         "search_nodes": PortInformation(int, required=False, description="nodes of the search tree"),
         "search_seconds": PortInformation(
             float, required=False, description="search wall time (s), diagnostics"
@@ -722,7 +699,7 @@ class Entangle(_TeamLeaf, register=False):
             "abandoned_at",
         ):
             team.get(self.agent_name, {}).pop(stale, None)  # a retry starts afresh
-        self._set_output("team_out", team)
+        self._set_output("team", team)
         team = self._publish()
         partners = [
             np.asarray(e["chain"], dtype=float) for e in self._partners(team).values() if "chain" in e
@@ -1018,7 +995,7 @@ class Entangle(_TeamLeaf, register=False):
                 agreed=True,
             )
             team[self.secured_with]["agreed"] = True
-            self._set_output("team_out", team)
+            self._set_output("team", team)
             self._start_following(result.path, result.gli, wait_for=self.secured_with)
             self.feedback_message = (
                 f"secure with {self.secured_with} after {result.nodes} nodes, GLI {result.gli:.3f}"
@@ -1080,7 +1057,6 @@ class SecureCheck(_TeamLeaf, register=False):
     """
 
     INPUT_PORTS = {
-        **_team_port(),
         "loop": PortInformation(np.ndarray, required=True, description="(k, 3) loop (world, m)"),
         "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
         "agents": PortInformation(
@@ -1090,7 +1066,6 @@ class SecureCheck(_TeamLeaf, register=False):
         "max_age": PortInformation(float, required=False, default_value=0.2, description="chain age (s)"),
     }
     OUTPUT_PORTS = {
-        **_team_out_port(),
         "secure": PortInformation(bool, required=False, description="the verdict"),
         "reason": PortInformation(str, required=False, description="why"),
     }
@@ -1140,13 +1115,12 @@ class Lift(_TeamLeaf, register=False):
     """Stand up (torso to the ``posture`` height) over ``duration`` s keeping the arm targets: the basket rises."""
 
     INPUT_PORTS = {
-        **_team_port(),
         "posture": PortInformation(str, required=False, default_value="stand", description="stand or crouch"),
         "duration": PortInformation(float, required=False, default_value=1.5, description="s"),
         "settle": PortInformation(float, required=False, default_value=0.5, description="s to hold after"),
         "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
     }
-    OUTPUT_PORTS = {**_team_out_port()}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
 
     def initialise(self) -> None:
         duration = self.robot.set_posture(self.get_input("posture"), self.get_input("duration"))
@@ -1170,14 +1144,12 @@ class Transport(_TeamLeaf, register=False):
     """
 
     INPUT_PORTS = {
-        **_team_port(),
         "goal": PortInformation(list[float], required=True, description="[x, y] of the team centre (m)"),
         "speed": PortInformation(float, required=False, default_value=0.1, description="cruise m/s"),
         "acceleration": PortInformation(float, required=False, default_value=0.1, description="m/s^2"),
         "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
     }
     OUTPUT_PORTS = {
-        **_team_out_port(),
         "formation_error": PortInformation(float, required=False, description="largest distance error (m)"),
     }
 
@@ -1249,7 +1221,6 @@ class Release(_TeamLeaf, register=False):
 
     TAG = "ReleaseHook"
     INPUT_PORTS = {
-        **_team_port(),
         "posture": PortInformation(
             str, required=False, default_value="crouch", description="set-down posture"
         ),
@@ -1266,7 +1237,7 @@ class Release(_TeamLeaf, register=False):
         ),
         "arm": PortInformation(str, required=False, default_value="left", description="hooking arm"),
     }
-    OUTPUT_PORTS = {**_team_out_port()}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
 
     def initialise(self) -> None:
         entry = self.get_input("team").get(self.agent_name, {})

@@ -8,9 +8,11 @@ import operator
 from typing import Any
 
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
+from py_trees.ports import NoDataAvailable, PortInformation
 
 from bt.clock import SimClock
+from bt.context import LeafContext
+from bt.ports import Leaf
 
 
 class Comparison(str, enum.Enum):
@@ -50,14 +52,7 @@ _LEVELS = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.
            LogLevel.ERROR: logging.ERROR}
 
 
-def _clock_from(kwargs: dict[str, Any], name: str) -> SimClock:
-    clock = kwargs.get("clock")
-    if not isinstance(clock, SimClock):
-        raise RuntimeError(f"{name}: needs the runner's sim clock (setup(clock=SimClock))")
-    return clock
-
-
-class Wait(BehaviourWithPorts, register=False):
+class Wait(Leaf, register=False):
     """Return RUNNING for `duration` sim seconds, then SUCCESS."""
 
     INPUT_PORTS = {"duration": PortInformation(float, required=True, description="sim seconds to wait")}
@@ -68,8 +63,8 @@ class Wait(BehaviourWithPorts, register=False):
         self.clock: SimClock | None = None
         self.until = 0.0
 
-    def setup(self, **kwargs: Any) -> None:
-        self.clock = _clock_from(kwargs, self.name)
+    def setup(self, context: LeafContext) -> None:
+        self.clock = context.need("clock")
 
     def initialise(self) -> None:
         assert self.clock is not None
@@ -85,7 +80,7 @@ class Wait(BehaviourWithPorts, register=False):
         return Status.RUNNING
 
 
-class SetBlackboard(BehaviourWithPorts, register=False):
+class SetBlackboard(Leaf, register=False):
     """Write `value` to the key bound to the output port `key`, then SUCCESS."""
 
     INPUT_PORTS = {"value": PortInformation(object, required=True, description="the value to write")}
@@ -96,7 +91,7 @@ class SetBlackboard(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-class CheckBlackboard(BehaviourWithPorts, register=False):
+class CheckBlackboard(Leaf, register=False):
     """SUCCESS when `value` compares true with `expected`; FAILURE (or RUNNING with wait) otherwise."""
 
     INPUT_PORTS = {
@@ -126,7 +121,7 @@ class CheckBlackboard(BehaviourWithPorts, register=False):
         return Status.SUCCESS if holds else waiting
 
 
-class Log(BehaviourWithPorts, register=False):
+class Log(Leaf, register=False):
     """Log `message` to the ``bt.leaves`` logger and the trace (as the node's feedback), then SUCCESS."""
 
     INPUT_PORTS = {
@@ -143,7 +138,7 @@ class Log(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-class Succeed(BehaviourWithPorts, register=False):
+class Succeed(Leaf, register=False):
     """Return SUCCESS."""
 
     INPUT_PORTS: dict[str, PortInformation] = {}
@@ -153,7 +148,7 @@ class Succeed(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-class Fail(BehaviourWithPorts, register=False):
+class Fail(Leaf, register=False):
     """Return FAILURE."""
 
     INPUT_PORTS: dict[str, PortInformation] = {}
@@ -163,7 +158,7 @@ class Fail(BehaviourWithPorts, register=False):
         return Status.FAILURE
 
 
-class Running(BehaviourWithPorts, register=False):
+class Running(Leaf, register=False):
     """Return RUNNING for ever (a placeholder, or something for a Timeout to cut)."""
 
     INPUT_PORTS: dict[str, PortInformation] = {}

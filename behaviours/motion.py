@@ -6,17 +6,13 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
+
+from bt.context import LeafContext
+from bt.ports import Leaf
 
 
-def _robot_from(kwargs: dict[str, Any], name: str) -> Any:
-    robot = kwargs.get("robot")
-    if robot is None:
-        raise RuntimeError(f"{name}: this leaf needs a robot (give the agent a 'robot' in a physics world)")
-    return robot
-
-
-class MoveJoints(BehaviourWithPorts, register=False):
+class MoveJoints(Leaf, register=False):
     """Drive named joints to target positions; SUCCESS once every joint is within `tolerance`."""
 
     INPUT_PORTS = {
@@ -33,8 +29,8 @@ class MoveJoints(BehaviourWithPorts, register=False):
         self.robot: Any = None
         self.targets: dict[str, float] = {}
 
-    def setup(self, **kwargs: Any) -> None:
-        self.robot = _robot_from(kwargs, self.name)
+    def setup(self, context: LeafContext) -> None:
+        self.robot = context.need("robot")
 
     def initialise(self) -> None:
         positions = self.get_input("positions")
@@ -55,7 +51,7 @@ class MoveJoints(BehaviourWithPorts, register=False):
         return Status.SUCCESS if error <= self.get_input("tolerance") else Status.RUNNING
 
 
-class SetGripper(BehaviourWithPorts, register=False):
+class SetGripper(Leaf, register=False):
     """Command the gripper opening; SUCCESS when it stops moving (reached, or closed on an object)."""
 
     INPUT_PORTS = {
@@ -72,11 +68,9 @@ class SetGripper(BehaviourWithPorts, register=False):
         self.last_width = 0.0
         self.still_since = 0.0
 
-    def setup(self, **kwargs: Any) -> None:
-        self.robot = _robot_from(kwargs, self.name)
-        if not hasattr(self.robot, "set_gripper_width"):
-            raise RuntimeError(f"{self.name}: robot model '{self.robot.MODEL}' has no gripper")
-        self.clock = kwargs["clock"]
+    def setup(self, context: LeafContext) -> None:
+        self.robot = context.need("robot", "set_gripper_width")
+        self.clock = context.need("clock")
 
     def initialise(self) -> None:
         self.robot.set_gripper_width(self.get_input("width"))

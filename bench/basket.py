@@ -32,8 +32,8 @@ from py_trees.common import Status
 
 from behaviours.basket import Entangle, Scan
 from bt import batch
-from bt.build import AgentContext
 from bt.clock import SimClock
+from bt.context import AgentContext, LeafContext
 from bt.sim import World
 from skills.topology.hook_search import eigen_entanglement
 
@@ -61,11 +61,9 @@ def _leaf(cls: type, agent: str, world: World, clock: SimClock, **ports: object)
             remap[port] = key
     node.setup_ports(port_remappings=remap, subtree_namespace=f"/{agent}")
     node.setup(
-        world=world,
-        robot=world.robots[agent],
-        agent=AgentContext(agent, f"/{agent}"),
-        clock=clock,
-        rng=world.rng,
+        LeafContext(
+            agent=AgentContext(agent, f"/{agent}"), world=world, robot=world.robots[agent], clock=clock, rng=world.rng
+        )
     )
     return node
 
@@ -118,7 +116,7 @@ def _tick(nodes: list, world: World, clock: SimClock, max_time: float) -> list[S
 def search_episode(seed: int, eigen: dict, eigen_entry_iterations: int = 0) -> dict:
     """Scan, place at the grasp poses, Entangle (search phase timed); returns per-agent figures."""
     py_trees.blackboard.Blackboard.clear()
-    team = {"team": "{/shared/team}", "team_out": "{/shared/team}"}
+    team = {"team": "{/shared/team}"}
     with World(scene="basket_carry", seed=seed) as world:
         for agent in AGENTS:
             robot = world.add_robot(agent, {"model": "nao", "posture": "crouch"})

@@ -37,14 +37,6 @@ _STATUS = {StatusName.SUCCESS: Status.SUCCESS, StatusName.FAILURE: Status.FAILUR
 
 
 @dataclass
-class AgentContext:
-    """What a leaf learns about its agent in ``setup(agent=...)``."""
-
-    name: str
-    namespace: str
-
-
-@dataclass
 class BuiltTree:
     """An agent's py_trees tree and the bookkeeping the runner needs."""
 

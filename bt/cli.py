@@ -143,7 +143,9 @@ def cmd_leaves(args: argparse.Namespace) -> int:
             need = "required" if port.required else f"default {_plain(port.default)!r}"
             if port.direction == "output":
                 need = "output"
-            arrow = "<-" if port.direction == "input" else "->"
+            elif port.direction == "inout":
+                need = f"in/out, {need}"
+            arrow = {"input": "<-", "output": "->", "inout": "<->"}[port.direction]
             text = f"    {arrow} {port.name}: {port.type} ({need})"
             if port.description:
                 text += f"  {port.description}"
@@ -165,7 +167,7 @@ def _palette_xml(registry: Registry) -> str:
         kind = "Condition" if getattr(leaf.cls, "KIND", "action") == "condition" else "Action"
         lines.append(f"    <{kind} ID={quoteattr(leaf.tag)}>")
         for port in leaf.ports():
-            element = "input_port" if port.direction == "input" else "output_port"
+            element = f"{port.direction}_port"
             attrs = f"name={quoteattr(port.name)} type={quoteattr(port.type)}"
             if port.default is not None:
                 attrs += f" default={quoteattr(str(_plain(port.default)))}"

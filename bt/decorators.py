@@ -1,7 +1,7 @@
 """Decorators that wait, on the simulation clock.
 
 py_trees' own ``Timeout`` reads the wall clock; these read :class:`bt.clock.SimClock`, which the runner hands
-to every node through ``setup(clock=...)``. A tree therefore behaves the same at 0.1x and at 100x real time.
+to every node through ``setup(context)`` (:class:`bt.context.LeafContext`). A tree therefore behaves the same at 0.1x and at 100x real time.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import py_trees
 from py_trees.common import Status
 
 from bt.clock import SimClock
+from bt.context import LeafContext
 
 
 class _ClockedDecorator(py_trees.decorators.Decorator):
@@ -21,11 +22,8 @@ class _ClockedDecorator(py_trees.decorators.Decorator):
         super().__init__(name=name, child=child)
         self.clock: SimClock | None = None
 
-    def setup(self, **kwargs: Any) -> None:
-        clock = kwargs.get("clock")
-        if not isinstance(clock, SimClock):
-            raise RuntimeError(f"{self.name}: needs the runner's sim clock (setup(clock=SimClock))")
-        self.clock = clock
+    def setup(self, context: LeafContext, **kwargs: Any) -> None:
+        self.clock = context.need("clock")
 
     @property
     def now(self) -> float:

@@ -68,11 +68,18 @@ class LeafInfo:
 
     @property
     def inputs(self) -> dict[str, PortInformation]:
+        """Ports the leaf only reads (a literal or a ``{key}``)."""
         return dict(self.cls.INPUT_PORTS)
 
     @property
     def outputs(self) -> dict[str, PortInformation]:
+        """Ports the leaf only writes (a ``{key}``)."""
         return dict(self.cls.OUTPUT_PORTS)
+
+    @property
+    def inouts(self) -> dict[str, PortInformation]:
+        """Ports the leaf reads and writes back (a ``{key}``; BT.CPP's InOut ports, see :mod:`bt.ports`)."""
+        return dict(getattr(self.cls, "INOUT_PORTS", {}))
 
     @property
     def summary(self) -> str:
@@ -81,7 +88,7 @@ class LeafInfo:
 
     def ports(self) -> list[PortDoc]:
         docs = []
-        for direction, table in (("input", self.inputs), ("output", self.outputs)):
+        for direction, table in (("input", self.inputs), ("output", self.outputs), ("inout", self.inouts)):
             for name, info in table.items():
                 docs.append(
                     PortDoc(
@@ -148,7 +155,7 @@ class Registry:
 
         if tag in CONTROL:
             raise PluginError(f"{source}: tag '{tag}' is a built-in control node; give the leaf another TAG")
-        for port in (*cls.INPUT_PORTS, *cls.OUTPUT_PORTS):
+        for port in (*cls.INPUT_PORTS, *cls.OUTPUT_PORTS, *getattr(cls, "INOUT_PORTS", {})):
             if port == "name":
                 raise PluginError(f"{source}: leaf '{tag}' declares a port 'name', which tree files use for node names")
         existing = self._leaves.get(tag)

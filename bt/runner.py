@@ -16,8 +16,9 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
-from bt.build import AgentContext, BuiltTree, build_agent
+from bt.build import BuiltTree, build_agent
 from bt.clock import SimClock
+from bt.context import AgentContext, LeafContext
 from bt.spec import Scenario
 from bt.sync import BarrierHub, LocalBarrierHub
 from bt.trace import TraceWriter, versions
@@ -171,18 +172,18 @@ class Runner:
             self._trace.write(self._header())
 
     def _setup_tree(self, built: BuiltTree) -> None:
-        kwargs = {
-            "world": self.world,
-            "robot": self.world.robots.get(built.agent),
-            "agent": AgentContext(built.agent, f"/{built.agent}"),
-            "clock": self.clock,
-            "barriers": self.hub,
-            "rng": self.world.rng,
-        }
+        context = LeafContext(
+            agent=AgentContext(built.agent, f"/{built.agent}"),
+            world=self.world,
+            robot=self.world.robots.get(built.agent),
+            clock=self.clock,
+            rng=self.world.rng,
+            barriers=self.hub,
+        )
         leaf_ids = {id(node) for _, node in built.leaves}
         for path, node in built.nodes:
             try:
-                node.setup(**kwargs)
+                node.setup(context=context.for_node(path))
             except Exception as exc:  # noqa: BLE001 - reported, the leaf fails when ticked
                 if id(node) not in leaf_ids:
                     raise

@@ -689,17 +689,18 @@ class Loader:
     def _leaf(self, leaf: LeafInfo, tag: str, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
               label: str, path: str, scope: _Scope) -> NodeSpec:
         spec = NodeSpec(tag, "leaf", label, path, loc, leaf=leaf, namespace=scope.namespace)
-        inputs, outputs = leaf.inputs, leaf.outputs
+        inputs, outputs, inouts = leaf.inputs, leaf.outputs, leaf.inouts
         for key, value_y in attrs.items():
-            if key not in inputs and key not in outputs:
-                valid = set(inputs) | set(outputs) | {"name"}
+            if key not in inputs and key not in outputs and key not in inouts:
+                valid = set(inputs) | set(outputs) | set(inouts) | {"name"}
                 self._err(key_locs[key], f"unknown port '{key}' for '{tag}'", path, suggestion(key, valid))
                 continue
             raw = value_y.plain()
             is_ref = isinstance(raw, str) and ("{" in raw or "}" in raw)
-            if key in outputs:
+            if key in outputs or key in inouts:
                 if not is_ref:
-                    self._err(value_y.loc, f"output port '{key}' needs a {{key}} reference, not a literal", path)
+                    kind = "output" if key in outputs else "in/out"
+                    self._err(value_y.loc, f"{kind} port '{key}' needs a {{key}} reference, not a literal", path)
                     continue
                 binding = self._reference(raw, value_y.loc, path, scope, want_ref=True)
                 if binding is not None:
@@ -723,9 +724,10 @@ class Loader:
                 spec.ports[key] = Const(convert(raw, port_type))
             except ConversionError as exc:
                 self._err(value_y.loc, f"port '{key}' ({type_name(port_type)}): {exc}", path, exc.hint)
-        for key, info in inputs.items():
+        for key, info in {**inputs, **inouts}.items():
             if key not in spec.ports and key not in attrs and info.required and info.default_value is None:
-                self._err(loc, f"'{tag}' needs input port '{key}' ({type_name(info.data_type)})", path)
+                kind = "input" if key in inputs else "in/out"
+                self._err(loc, f"'{tag}' needs {kind} port '{key}' ({type_name(info.data_type)})", path)
         return spec
 
     def _reference(self, raw: Any, loc: Location, path: str, scope: _Scope, want_ref: bool = False) -> Binding | None:

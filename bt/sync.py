@@ -30,6 +30,7 @@ import py_trees
 from py_trees.common import Status
 
 from bt.clock import SimClock
+from bt.context import LeafContext
 
 
 class SyncMode(str, enum.Enum):
@@ -260,13 +261,9 @@ class Sync(py_trees.decorators.Decorator):
         self.arrived = False
         self.released = False
 
-    def setup(self, **kwargs: Any) -> None:
-        hub = kwargs.get("barriers")
-        agent = kwargs.get("agent")
-        clock = kwargs.get("clock")
-        if not isinstance(hub, BarrierHub) or agent is None or not isinstance(clock, SimClock):
-            raise RuntimeError(f"{self.name}: Sync needs setup(barriers=BarrierHub, agent=..., clock=SimClock)")
-        self.hub, self.clock, self.agent_name = hub, clock, agent.name
+    def setup(self, context: LeafContext, **kwargs: Any) -> None:
+        self.hub, self.clock = context.need("barriers"), context.need("clock")
+        self.agent_name = context.agent.name
 
     def initialise(self) -> None:
         assert self.hub is not None, "setup() was not called"

@@ -223,9 +223,9 @@ def _node_from_xml(element: ET.Element, registry: Registry) -> Any:
     if children:
         raise ValueError(f"<{tag}> is a leaf and takes no children")
     leaf = registry[tag]
-    inputs, outputs = leaf.inputs, leaf.outputs
+    inputs, outputs, inouts = leaf.inputs, leaf.outputs, leaf.inouts
     for key, value in attrs.items():
-        if key in outputs:
+        if key in outputs or key in inouts:
             body[key] = value
         elif key in inputs:
             body[key] = _typed(value, inputs[key].data_type, f"<{tag} {key}>")

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from py_trees.ports import NoDataAvailable
 
+from bt.context import LeafContext, MissingContext
 from skills.control.model import PANDA_ARM_JOINTS, ArmModel
 from skills.tracking.segmentation import HsvRange, find_blobs, hsv_mask
 
@@ -34,13 +35,15 @@ PLANNING_HAND_BALL_RADIUS = 0.075
 ROTATION_DOWN = np.diag([1.0, -1.0, -1.0])
 
 
-def require_robot(kwargs: dict[str, Any], leaf: str) -> Any:
-    """The Panda handed to ``setup``; a clear error for any other robot."""
-    robot = kwargs.get("robot")
-    if robot is None:
-        raise RuntimeError(f"{leaf}: needs a robot (give the agent a 'robot' in a physics world)")
-    if not hasattr(robot, "set_gripper_width") or not set(PANDA_ARM_JOINTS) <= set(robot.joint_names):
-        raise RuntimeError(f"{leaf}: needs a Panda arm, got robot model {getattr(robot, 'MODEL', '?')!r}")
+def require_panda(context: LeafContext) -> Any:
+    """The context's robot, checked to be a Panda (its seven arm joints and a gripper).
+
+    Raises:
+        MissingContext: No robot, or another model.
+    """
+    robot = context.need("robot", "set_gripper_width")
+    if not set(PANDA_ARM_JOINTS) <= set(robot.joint_names):
+        raise MissingContext(f"{context.path}: needs a Panda arm, got robot model {getattr(robot, 'MODEL', '?')!r}")
     return robot
 
 

@@ -23,6 +23,7 @@ from py_trees.ports import PortInformation
 from behaviours.pick_place.common import HeldExtent, arm_q, colour_points, hold_arm, parse_colour
 from behaviours.pick_place.control import command_joint_step, servo_step, transform_to_se3
 from behaviours.pick_place.motion import _ArmLeaf
+from bt.context import LeafContext
 from skills.control.ik import solve_ik
 from skills.grasping.antipodal import Grasp as GraspCandidate
 from skills.grasping.antipodal import estimate_normals, sample_antipodal_grasps
@@ -162,10 +163,10 @@ class Grasp(_ArmLeaf, register=False):
         self.last_width = 0.0
         self.cloud_world = np.zeros((0, 3))
 
-    def setup(self, **kwargs: Any) -> None:
-        super().setup(**kwargs)
-        self.world = kwargs["world"]
-        self.rng = kwargs["rng"]
+    def setup(self, context: LeafContext) -> None:
+        super().setup(context)
+        self.world = context.need("world")
+        self.rng = context.need("rng")
 
     def initialise(self) -> None:
         super().initialise()

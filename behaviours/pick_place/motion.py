@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
+from py_trees.ports import NoDataAvailable, PortInformation
 
 from behaviours.pick_place.common import (
     SphereEstimates,
@@ -19,7 +19,7 @@ from behaviours.pick_place.common import (
     arm_q,
     hold_arm,
     read_held_object,
-    require_robot,
+    require_panda,
 )
 from behaviours.pick_place.control import (
     LIMIT_MARGIN,
@@ -30,10 +30,12 @@ from behaviours.pick_place.control import (
     servo_step,
 )
 from behaviours.pick_place.safety import danger_report, ghost_spheres
+from bt.context import LeafContext
+from bt.ports import Leaf
 from skills.control.nullspace import RepulsiveCost, evasive_step, limited_nullspace_step, position_task
 
 
-def _spheres(leaf: BehaviourWithPorts, now: float) -> SphereEstimates:
+def _spheres(leaf: Leaf, now: float) -> SphereEstimates:
     try:
         value = leaf.get_input("spheres")
     except NoDataAvailable:
@@ -43,7 +45,7 @@ def _spheres(leaf: BehaviourWithPorts, now: float) -> SphereEstimates:
     return SphereEstimates.from_blackboard(value).predicted(now)
 
 
-class _ArmLeaf(BehaviourWithPorts, register=False):
+class _ArmLeaf(Leaf, register=False):
     """Common set-up of the arm leaves: robot, model, clock and tick period."""
 
     def __init__(self, name: str, **kwargs: Any) -> None:
@@ -53,10 +55,10 @@ class _ArmLeaf(BehaviourWithPorts, register=False):
         self.clock: Any = None
         self.period = TickPeriod()
 
-    def setup(self, **kwargs: Any) -> None:
-        self.robot = require_robot(kwargs, self.name)
+    def setup(self, context: LeafContext) -> None:
+        self.robot = require_panda(context)
         self.model = arm_model(self.robot)
-        self.clock = kwargs["clock"]
+        self.clock = context.need("clock")
 
     def initialise(self) -> None:
         self.period.reset(self.clock.now)

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
+from py_trees.ports import NoDataAvailable, PortInformation
 
 from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell, boxes_from_world
 from behaviours.pick_place.common import (
@@ -20,8 +20,10 @@ from behaviours.pick_place.common import (
     arm_q,
     pose_down,
     read_held_object,
-    require_robot,
+    require_panda,
 )
+from bt.context import LeafContext
+from bt.ports import Leaf
 from skills.control.ik import solve_ik
 from skills.control.model import ArmModel
 from skills.planning.rrt import PlanResult, plan_rrt, plan_rrt_connect
@@ -90,7 +92,7 @@ def carried_yaw(model: ArmModel, q: np.ndarray, goal_world: np.ndarray) -> float
     return end_effector_yaw(model, q) + float(turn)
 
 
-class Plan(BehaviourWithPorts, register=False):
+class Plan(Leaf, register=False):
     """Plan a collision-free joint path from the current configuration to the hand over `goal_position`.
 
     SUCCESS with `path` written; RUNNING (waiting) while a tracked sphere blocks the start or the goal,
@@ -157,12 +159,12 @@ class Plan(BehaviourWithPorts, register=False):
         self.last_result: PlanResult | None = None
         self.world: Any = None
 
-    def setup(self, **kwargs: Any) -> None:
-        self.robot = require_robot(kwargs, self.name)
+    def setup(self, context: LeafContext) -> None:
+        self.robot = require_panda(context)
         self.model = arm_model(self.robot)
-        self.clock = kwargs["clock"]
-        self.rng = kwargs["rng"]
-        self.world = kwargs.get("world")
+        self.clock = context.need("clock")
+        self.rng = context.need("rng")
+        self.world = context.world
 
     def initialise(self) -> None:
         self.started = self.clock.now

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, NoDataAvailable, PortInformation
+from py_trees.ports import NoDataAvailable, PortInformation
 
 from behaviours.pick_place.common import (
     DANGER_HAND_BALL_RADIUS,
@@ -21,9 +21,11 @@ from behaviours.pick_place.common import (
     arm_model,
     arm_q,
     read_held_object,
-    require_robot,
+    require_panda,
     with_hand_ball,
 )
+from bt.context import LeafContext
+from bt.ports import Leaf
 from skills.control.model import ArmModel
 from skills.control.safety import DangerReport, check_danger
 
@@ -95,7 +97,7 @@ def ghost_spheres(
     return centres, np.tile(spheres.radii, len(times))
 
 
-class DangerNear(BehaviourWithPorts, register=False):
+class DangerNear(Leaf, register=False):
     """SUCCESS when a tracked sphere (or its velocity ghost) is about to touch the arm, else FAILURE.
 
     Use it inverted in front of a motion (``Inverter: DangerNear``) in a reactive Sequence so the motion
@@ -137,10 +139,10 @@ class DangerNear(BehaviourWithPorts, register=False):
         self.clock: Any = None
         self.last_danger = -np.inf
 
-    def setup(self, **kwargs: Any) -> None:
-        self.robot = require_robot(kwargs, self.name)
+    def setup(self, context: LeafContext) -> None:
+        self.robot = require_panda(context)
         self.model = arm_model(self.robot)
-        self.clock = kwargs["clock"]
+        self.clock = context.need("clock")
 
     def update(self) -> Status:
         try:

@@ -16,9 +16,11 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
 
 from behaviours.pick_place.common import parse_colour
+from bt.context import LeafContext
+from bt.ports import Leaf
 from skills.tracking.camera import PinholeCamera
 from skills.tracking.segmentation import HsvRange
 from skills.tracking.tracker import MultiSphereTracker, TrackEstimate, detect_spheres
@@ -39,7 +41,7 @@ def pinhole_of(frame: Any) -> PinholeCamera:
     )
 
 
-class Track(BehaviourWithPorts, register=False):
+class Track(Leaf, register=False):
     """Keep sphere estimates from the cameras on the blackboard; RUNNING for ever (put it in a Parallel).
 
     Writes ``{"names", "positions", "velocities", "radii", "time"}`` to `spheres` (names are the colour
@@ -101,11 +103,9 @@ class Track(BehaviourWithPorts, register=False):
         self.next_capture = 0.0
         self.detections = 0
 
-    def setup(self, **kwargs: Any) -> None:
-        self.world = kwargs.get("world")
-        if self.world is None or not hasattr(self.world, "camera"):
-            raise RuntimeError(f"{self.name}: needs a physics world with scene cameras")
-        self.clock = kwargs["clock"]
+    def setup(self, context: LeafContext) -> None:
+        self.world = context.need("world", "camera")
+        self.clock = context.need("clock")
 
     def initialise(self) -> None:
         colours = self.get_input("colours")

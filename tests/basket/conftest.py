@@ -12,8 +12,8 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from bt.build import AgentContext
 from bt.clock import SimClock
+from bt.context import AgentContext, LeafContext
 from bt.registry import default_registry
 from bt.runner import Runner
 from bt.spec import Loader
@@ -52,11 +52,14 @@ class LeafHarness:
                 remap[port] = key
         node.setup_ports(port_remappings=remap, subtree_namespace=f"/{agent}")
         node.setup(
-            world=self.world,
-            robot=self.world.robots[agent],
-            agent=AgentContext(agent, f"/{agent}"),
-            clock=self.clock,
-            rng=self.world.rng,
+            LeafContext(
+                agent=AgentContext(agent, f"/{agent}"),
+                world=self.world,
+                robot=self.world.robots[agent],
+                clock=self.clock,
+                rng=self.world.rng,
+                path=node.name,
+            )
         )
         return node
 

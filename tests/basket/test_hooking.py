@@ -20,7 +20,7 @@ AGENTS = ("left", "right")
 
 
 def _team_ports() -> dict[str, str]:
-    return {"team": "{/shared/team}", "team_out": "{/shared/team}"}
+    return {"team": "{/shared/team}"}
 
 
 @pytest.fixture(scope="module")

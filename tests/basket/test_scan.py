@@ -35,7 +35,6 @@ def test_scan_finds_the_handle_loop_within_a_centimetre_of_its_centre_line(kit):
                 Scan,
                 agent,
                 team="{/shared/team}",
-                team_out="{/shared/team}",
                 shared_loop="{/shared/loop}",
                 loop="{/shared/loop}",
                 object_cloud="{/shared/cloud}",

@@ -8,7 +8,7 @@ import pytest
 from py_trees.common import Status
 
 from behaviours.basket import SecureCheck, _HookFrame
-from bt.build import AgentContext
+from bt.context import AgentContext, LeafContext
 
 
 def handle_loop() -> np.ndarray:
@@ -68,13 +68,12 @@ def run_pair(chains: list[np.ndarray], timeout: float = 1.0) -> tuple[list[Statu
             port_remappings={
                 "loop": "/test/loop",
                 "team": "/shared/team",
-                "team_out": "/shared/team",
                 "timeout": f"/{agent}/timeout",
                 "reason": f"/{agent}/reason",
             },
             subtree_namespace=f"/{agent}",
         )
-        node.setup(robot=ChainRobot(chain, base), clock=clock, agent=AgentContext(agent, f"/{agent}"))
+        node.setup(LeafContext(AgentContext(agent, f"/{agent}"), robot=ChainRobot(chain, base), clock=clock))
         nodes.append(node)
     statuses = [Status.RUNNING, Status.RUNNING]
     reason = ""
@@ -121,12 +120,11 @@ def test_a_lone_agent_waits_for_its_partner_then_fails():
         port_remappings={
             "loop": "/test/loop",
             "team": "/shared/team",
-            "team_out": "/shared/team",
             "timeout": "/a/timeout",
         },
         subtree_namespace="/a",
     )
-    node.setup(robot=ChainRobot(arm_chain(-1.0, -1.0), [0, 0, 0]), clock=clock, agent=AgentContext("a", "/a"))
+    node.setup(LeafContext(AgentContext("a", "/a"), robot=ChainRobot(arm_chain(-1.0, -1.0), [0, 0, 0]), clock=clock))
     node.tick_once()
     assert node.status == Status.RUNNING and "waiting for 1 partner" in node.feedback_message
     clock.now = 0.5

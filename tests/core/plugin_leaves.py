@@ -5,6 +5,9 @@ from __future__ import annotations
 from py_trees.common import Status
 from py_trees.ports import BehaviourWithPorts, PortInformation
 
+from bt.context import LeafContext
+from bt.ports import Leaf
+
 
 class Explode(BehaviourWithPorts, register=False):
     """Raise an exception when ticked."""
@@ -22,8 +25,8 @@ class RandomDraw(BehaviourWithPorts, register=False):
     INPUT_PORTS: dict[str, PortInformation] = {}
     OUTPUT_PORTS = {"value": PortInformation(float, required=True)}
 
-    def setup(self, **kwargs) -> None:
-        self.rng = kwargs["rng"]
+    def setup(self, context: LeafContext) -> None:
+        self.rng = context.need("rng")
 
     def update(self) -> Status:
         value = float(self.rng.uniform())
@@ -32,4 +35,16 @@ class RandomDraw(BehaviourWithPorts, register=False):
         return Status.SUCCESS
 
 
-LEAVES = [Explode, RandomDraw]
+class Tally(Leaf, register=False):
+    """Add `step` to the count on the in/out port `count` (0 while its key is empty), then SUCCESS."""
+
+    INPUT_PORTS = {"step": PortInformation(int, required=False, default_value=1)}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+    INOUT_PORTS = {"count": PortInformation(int, required=False, default_value=0, description="the running count")}
+
+    def update(self) -> Status:
+        self._set_output("count", self.get_input("count") + self.get_input("step"))
+        return Status.SUCCESS
+
+
+LEAVES = [Explode, RandomDraw, Tally]

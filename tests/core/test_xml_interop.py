@@ -15,6 +15,7 @@ from py_trees.parsers.behaviour_tree_xml import parse_behaviour_tree_xml
 
 from behaviours.generic import Comparison, LogLevel, Wait
 from bt.clock import SimClock
+from bt.context import AgentContext, LeafContext
 from bt.registry import default_registry
 from bt.runner import Runner
 from bt.spec import Loader, NodeSpec
@@ -61,7 +62,7 @@ def run_xml(path: Path, node_registry: dict[str, type], max_ticks: int = 1000):
     root = parse_behaviour_tree_xml(str(path), node_registry=node_registry)
     clock = SimClock(TICK_HZ)
     tree = py_trees.trees.BehaviourTree(root)
-    tree.setup(clock=clock)
+    tree.setup(context=LeafContext(AgentContext("xml", "/xml"), clock=clock))
     for tick in range(1, max_ticks + 1):
         tree.tick()
         if root.status != Status.RUNNING:

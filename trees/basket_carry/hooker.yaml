@@ -7,7 +7,6 @@ Sequence:
     - MoveJoints: {name: ready_arms, positions: "{ready_arms}", tolerance: 0.03, max_velocity: 1.5}
     - Scan:
         team: "{/shared/team}"
-        team_out: "{/shared/team}"
         shared_loop: "{/shared/loop}"
         loop: "{/shared/loop}"
         object_cloud: "{/shared/basket_cloud}"
@@ -16,7 +15,7 @@ Sequence:
         # 0.20 m from the loop's middle (the prototype's 0.185 left the basket's end wall ~1 cm from the
         # torso: a robot that lifted first levered the basket against its own torso and carried it alone)
         stand_off: 0.20
-    - Walk: {goal: "{grasp_pose}", speed: 0.1, team: "{/shared/team}", team_out: "{/shared/team}"}
+    - Walk: {goal: "{grasp_pose}", speed: 0.1, team: "{/shared/team}"}
     - Retry:
         attempts: 3
         child:
@@ -28,7 +27,6 @@ Sequence:
                 object_cloud: "{/shared/basket_cloud}"
                 edge_owner: "{/shared/loop_edges}"
                 team: "{/shared/team}"
-                team_out: "{/shared/team}"
                 search_nodes: "{search_nodes}"
                 search_seconds: "{search_seconds}"
                 # The planned hooks clear Alg. 3's r_int by 3 mm: the arm counts as hooked within 0.02 rad of
@@ -41,16 +39,16 @@ Sequence:
                 # RRT-Connect iterations (not wall time: a seed fixes the run) to re-plan a refused path to a
                 # secure node or to connect to the partner's mirrored plan; 200 ~ the former 0.15 s budget
                 path_repair_iterations: 200
-    - SecureCheck: {loop: "{/shared/loop}", team: "{/shared/team}", team_out: "{/shared/team}", secure: "{/shared/secure}"}
+    - SecureCheck: {loop: "{/shared/loop}", team: "{/shared/team}", secure: "{/shared/secure}"}
     - Sync:
         barrier: lift
         child:
-          Lift: {posture: stand, duration: 1.5, team: "{/shared/team}", team_out: "{/shared/team}"}
+          Lift: {posture: stand, duration: 1.5, team: "{/shared/team}"}
     - Sync:
         barrier: carry
         child:
-          Transport: {goal: "{carry_goal}", speed: 0.1, team: "{/shared/team}", team_out: "{/shared/team}"}
+          Transport: {goal: "{carry_goal}", speed: 0.1, team: "{/shared/team}"}
     - Sync:
         barrier: set_down
         child:
-          ReleaseHook: {team: "{/shared/team}", team_out: "{/shared/team}"}
+          ReleaseHook: {team: "{/shared/team}"}
