@@ -46,7 +46,8 @@ def test_a_raising_leaf_fails_with_its_path_in_the_trace_and_the_run_goes_on(wri
     assert len(errors) == 1
     assert errors[0]["path"] == "crashy/root/Explode"
     assert errors[0]["error"] == "RuntimeError: gripper on fire"
-    assert errors[0]["where"].endswith("plugin_leaves.py:18")
+    raising_line = next(n for n, line in enumerate(open(PLUGIN), 1) if "raise RuntimeError" in line)
+    assert errors[0]["where"].endswith(f"plugin_leaves.py:{raising_line}")
 
 
 def test_same_seed_same_trace_different_seed_different_draws(write, tmp_path):
