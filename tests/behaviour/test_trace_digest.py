@@ -1,0 +1,52 @@
+"""The demo scenarios keep their behaviour: one seed of each gives the trace recorded before the leaves
+were thinned (algorithms moved into skills/, one leaf per file, the typed leaf context and team state).
+
+What is hashed: the trace's tick lines only (not the header, whose versions change, nor the summary, whose
+wall time does and to which later changes may add fields), each reduced to the fields below, as JSON with
+sorted keys and no spaces, one per line, SHA-256 over their UTF-8 bytes. A tick line carries no wall time,
+so the digest holds any reordering of a line's keys and any new field but changes with a status, a start,
+a feedback text or a barrier event. The digests were computed from the traces recorded on the code before
+the change (``bt run trees/<scenario>.yaml --seed 0 --trace ...``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from bt.registry import default_registry
+from bt.runner import Runner
+from bt.spec import Loader
+
+REPO = Path(__file__).resolve().parents[2]
+TICK_FIELDS = ("tick", "t", "agents", "started", "feedback", "barriers")
+DIGESTS = {
+    "basket_carry": (688, "79911e9e001f5e6898906a88acbaa3359be40f26d2ddddf1bd3da7801883c918"),
+    "pick_and_place": (151, "9fbeda06d66c8cd0710c464a55cfbe87d35c9838b0d235c0251fee1d0cf678f6"),
+}
+
+
+def tick_digest(trace: Path) -> tuple[int, str]:
+    """(number of tick lines, SHA-256 of their reduced JSON) of a trace file."""
+    digest = hashlib.sha256()
+    count = 0
+    for line in trace.read_text().splitlines():
+        record = json.loads(line)
+        if record.get("type") != "tick":
+            continue
+        reduced = {key: record[key] for key in TICK_FIELDS if key in record}
+        digest.update(json.dumps(reduced, sort_keys=True, separators=(",", ":")).encode() + b"\n")
+        count += 1
+    return count, digest.hexdigest()
+
+
+@pytest.mark.parametrize("scenario", sorted(DIGESTS))
+def test_seed_0_gives_the_recorded_trace(scenario, tmp_path):
+    trace = tmp_path / f"{scenario}.jsonl"
+    loaded = Loader(default_registry(())).load_scenario(str(REPO / "trees" / f"{scenario}.yaml"))
+    result = Runner(loaded, seed=0, trace_path=str(trace)).run()
+    assert set(result.roots.values()) == {"SUCCESS"}
+    assert tick_digest(trace) == DIGESTS[scenario]
