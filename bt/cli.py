@@ -23,8 +23,9 @@ from bt.catalog import CONTROL
 from bt.errors import SpecErrors
 from bt.registry import PluginError, Registry, default_registry
 from bt.runner import EXIT_INVALID, Runner, RunResult
-from bt.spec import AgentSpec, Loader, Scenario
+from bt.spec import AgentSpec, Loader, Scenario, tree_scenario
 from bt.types import type_name
+from bt.xmlsrc import is_xml_path, main_tree_problem
 
 
 def _registry(args: argparse.Namespace) -> Registry:
@@ -98,6 +99,26 @@ def cmd_show(args: argparse.Namespace) -> int:
     output = args.output or os.path.splitext(os.path.basename(args.file))[0] + ".png"
     subprocess.run([executable, "-Tpng", "-o", output], input=dot.encode(), check=True)
     print(f"wrote {output}")
+    return 0
+
+
+# -- convert --------------------------------------------------------------------------------------------------
+def cmd_convert(args: argparse.Namespace) -> int:
+    from bt.xmlconv import tree_file_to_xml, xml_file_to_yaml
+
+    registry = _registry(args)
+    to_xml = not is_xml_path(args.file)
+    if args.output and is_xml_path(args.output) != to_xml:
+        wanted = "an .xml" if to_xml else "a .yaml"
+        print(f"{args.output}: error: converting {args.file} gives {wanted} file", file=sys.stderr)
+        return EXIT_INVALID
+    text = tree_file_to_xml(args.file, registry) if to_xml else xml_file_to_yaml(args.file, registry)
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        print(f"wrote {args.output}")
+    else:
+        sys.stdout.write(text)
     return 0
 
 
@@ -242,13 +263,29 @@ def _summary_table(result: RunResult) -> str:
     return "\n".join(lines)
 
 
+def _runnable(loader: Loader, path: str, overrides: Sequence[str]) -> Scenario:
+    """A scenario file, or a tree file (YAML or BT.CPP XML) as one agent ``main`` in a world without physics."""
+    y = loader.read(path)
+    if overrides or (not is_xml_path(path) and y.is_map and ("agents" in y.value or "world" in y.value)):
+        return loader.load_scenario(path, overrides=overrides)
+    if is_xml_path(path):
+        problem = main_tree_problem(y, loader._display(path))
+        if problem is not None:
+            raise SpecErrors([problem])
+    (agent,) = loader.load_tree(path, y, agent="main")
+    return tree_scenario(path, agent)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     loader = Loader(_registry(args))
-    loaded = loader.load_scenario(args.file, overrides=args.set) if args.set else loader.load(args.file)
-    if not isinstance(loaded, Scenario):
-        print(f"{args.file}: error: 'bt run' takes a scenario file (with 'world' and 'agents'); "
-              "this is a tree file", file=sys.stderr)
-        return EXIT_INVALID
+    loaded = _runnable(loader, args.file, args.set)
+    if args.substitute:
+        from bt.substitution import load_rules, substitute
+
+        rules = load_rules(args.substitute, loader.registry)
+        done = substitute(list(loaded.agents.values()), rules)
+        for rule in done.unused:
+            print(f"{rule.loc}: warning: substitution rule '{rule.filter}' matches no leaf", file=sys.stderr)
     if loaded.world.scene == "none" and (args.record or args.snapshot or args.gui):
         flag = "--record" if args.record else "--snapshot" if args.snapshot else "--gui"
         print(f"{args.file}: error: {flag} needs a physics world; this scenario has world scene 'none'",
@@ -399,7 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
     plugin_arg(p)
     p.set_defaults(func=cmd_validate)
 
-    p = sub.add_parser("run", help="run a scenario")
+    p = sub.add_parser("run", help="run a scenario, or a tree file (YAML or BT.CPP XML) as agent 'main'")
     p.add_argument("file")
     p.add_argument("--seed", type=_seed, default=None, help="override world.seed")
     p.add_argument("--gui", action="store_true", help="pybullet GUI (needs a display)")
@@ -412,6 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no status line and no summary")
     p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override a scenario value, e.g. world.options.depth_noise_std=0.002 (repeatable)")
+    p.add_argument("--substitute", metavar="RULES.json",
+                   help="replace leaves by test nodes or other leaves (BT.CPP's substitution rules, JSON or YAML)")
     plugin_arg(p)
     p.set_defaults(func=cmd_run)
 
@@ -443,6 +482,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", "-o", help="output file (dot, png)")
     plugin_arg(p)
     p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("convert", help="convert a tree file between YAML and BehaviorTree.CPP XML")
+    p.add_argument("file", help="a tree file: .xml gives YAML, .yaml/.yml gives XML")
+    p.add_argument("--output", "-o", help="output file (default: standard output)")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_convert)
 
     p = sub.add_parser("leaves", help="list registered leaves and their ports")
     p.add_argument("--json", action="store_true", help="same as --format json")

@@ -16,6 +16,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from bt.blackboard import agent_blackboards
 from bt.build import BuiltTree, build_agent
 from bt.clock import SimClock
 from bt.context import AgentContext, LeafContext
@@ -349,6 +350,7 @@ class Runner:
             "ticks": result.ticks,
             "sim_time": round(result.sim_time, 9),
             "roots": result.roots,
+            "blackboard": agent_blackboards(self.scenario.agents.values()),
             "exit_reason": result.exit_reason,
             "exit_code": result.exit_code,
             "criteria": result.criteria,

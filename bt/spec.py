@@ -31,11 +31,13 @@ from bt.overrides import apply_overrides
 from bt.registry import LeafInfo, Registry
 from bt.sync import SyncMode
 from bt.types import ConversionError, convert, type_name
+from bt.xmlsrc import XML_SUFFIXES, is_xml_path, load_xml_file
 from bt.yamlsrc import Y, load_file
 
 _KEY_RE = re.compile(r"^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$")
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 RESERVED_NAMESPACES = {"shared"}
+TREE_SUFFIXES = (".yaml", ".yml", *XML_SUFFIXES)
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -123,6 +125,12 @@ class Scenario:
     barriers: dict[str, tuple[frozenset[str], SyncMode]]
 
 
+def tree_scenario(path: str, agent: AgentSpec, world: WorldSpec | None = None) -> Scenario:
+    """A tree file run on its own: one agent in a world without physics (or ``world``)."""
+    name = os.path.splitext(os.path.basename(path))[0]
+    return Scenario(path, name, world or WorldSpec(loc=agent.loc), {agent.name: agent}, {}, {})
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Tree files
 # ---------------------------------------------------------------------------------------------------------
@@ -185,15 +193,26 @@ class Loader:
         return rel if not rel.startswith("..") else path
 
     # -- entry points -------------------------------------------------------------------------------------
-    def load(self, path: str) -> Scenario | list[AgentSpec]:
-        """Load a scenario file, or a tree file (validated as a one-agent tree named after the file)."""
-        y = load_file(path, self._display(path))
-        if y.is_map and ("agents" in y.value or "world" in y.value):
+    def read(self, path: str) -> Y:
+        """A scenario or tree file as located values: YAML, or BT.CPP XML (``.xml``, see :mod:`bt.xmlsrc`)."""
+        if is_xml_path(path):
+            return load_xml_file(path, self.registry, self._display(path))
+        return load_file(path, self._display(path))
+
+    def load(self, path: str, agent: str | None = None) -> Scenario | list[AgentSpec]:
+        """Load a scenario file, or a tree file (validated as one agent, named ``agent`` or after the file)."""
+        y = self.read(path)
+        if y.is_map and ("agents" in y.value or "world" in y.value) and not is_xml_path(path):
             return self._scenario(path, y)
+        return self.load_tree(path, y, agent)
+
+    def load_tree(self, path: str, y: Y, agent: str | None = None) -> list[AgentSpec]:
+        """Validate a tree file already read (``y``, from :meth:`read`) as one agent's tree."""
         library = self._library(path, y, ())
         self._raise_if_errors()
-        agent = os.path.splitext(os.path.basename(path))[0]
-        agent = re.sub(r"[^A-Za-z0-9_]", "_", agent) or "agent"
+        if agent is None:
+            agent = os.path.splitext(os.path.basename(path))[0]
+            agent = re.sub(r"[^A-Za-z0-9_]", "_", agent) or "agent"
         root = self._instantiate(library, agent)
         self._raise_if_errors()
         assert root is not None
@@ -209,7 +228,7 @@ class Loader:
         Raises:
             SpecErrors: Every problem found, located.
         """
-        y = load_file(path, self._display(path))
+        y = self.read(path)
         if overrides:
             apply_overrides(y, overrides)
         return self._scenario(path, y)
@@ -367,7 +386,7 @@ class Loader:
         if tree_y is None:
             self._err(y.loc, f"agent '{name}' has no 'tree'", name)
             return None
-        if isinstance(tree_y.value, str) and tree_y.value.endswith((".yaml", ".yml")):
+        if isinstance(tree_y.value, str) and tree_y.value.endswith(TREE_SUFFIXES):
             tree_path = os.path.join(os.path.dirname(os.path.abspath(scenario_path)), tree_y.value)
             if not os.path.isfile(tree_path):
                 self._err(tree_y.loc, f"tree file '{tree_y.value}' not found", name)
@@ -433,13 +452,13 @@ class Loader:
     def _library_from_path(self, path: str, stack: tuple[str, ...], ref_loc: Location) -> TreeLibrary | None:
         path = os.path.abspath(path)
         if path in stack:
-            chain = " -> ".join(self._display(p) for p in (*stack, path) if p.endswith((".yaml", ".yml")))
+            chain = " -> ".join(self._display(p) for p in (*stack, path) if p.endswith(TREE_SUFFIXES))
             self._err(ref_loc, f"include cycle: {chain}")
             return None
         if path in self._libraries:
             return self._libraries[path]
         try:
-            y = load_file(path, self._display(path))
+            y = self.read(path)
         except SpecErrors as exc:
             self.errors.extend(exc.errors)
             return None

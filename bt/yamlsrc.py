@@ -107,7 +107,10 @@ def load_text(text: str, file: str) -> Y:
     Raises:
         SpecErrors: On a syntax error, an unsafe or unknown tag, a non-string key or a duplicate key.
     """
-    loader = _Loader(text)
+    try:
+        loader = _Loader(text)  # the reader refuses non-printable characters (a NUL byte) right here
+    except yaml.reader.ReaderError as exc:
+        raise SpecErrors([_reader_error(exc, text, file)]) from None
     try:
         try:
             node = loader.get_single_node()
@@ -118,8 +121,13 @@ def load_text(text: str, file: str) -> Y:
             raise SpecErrors(
                 [SpecError(_loc(file, mark), f"YAML syntax error: {problem}{context}")]
             ) from None
+        except yaml.reader.ReaderError as exc:
+            raise SpecErrors([_reader_error(exc, text, file)]) from None
         except yaml.YAMLError as exc:
             raise SpecErrors([SpecError(Location(file), f"YAML error: {exc}")]) from None
+        except RecursionError:
+            raise SpecErrors([SpecError(Location(file, 1, 1), f"values nested deeper than {_MAX_DEPTH} levels")]) \
+                from None
         if node is None:
             raise SpecErrors([SpecError(Location(file, 1, 1), "the file is empty")])
         errors: list[SpecError] = []
@@ -143,13 +151,39 @@ def load_file(path: str, display_name: str | None = None) -> Y:
     """
     name = display_name or path
     try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
+        with open(path, "rb") as handle:
+            data = handle.read()
     except FileNotFoundError:
         raise SpecErrors([SpecError(Location(name), "file not found")]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecErrors([SpecError(Location(name), f"cannot read file: {exc}")]) from None
-    return load_text(text, name)
+    except IsADirectoryError:
+        raise SpecErrors([SpecError(Location(name), "is a directory, not a tree file")]) from None
+    except OSError as exc:
+        raise SpecErrors([SpecError(Location(name), f"cannot read file: {exc.strerror or exc}")]) from None
+    return load_text(decode(data, name), name)
+
+
+def decode(data: bytes, file: str) -> str:
+    """A tree file's bytes as text: UTF-8 (a BOM is dropped), or a located error at the first bad byte."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        before = data[:exc.start]
+        line = before.count(b"\n") + 1
+        column = len(before[before.rfind(b"\n") + 1:].decode("utf-8", "replace")) + 1
+        raise SpecErrors([SpecError(Location(file, line, column),
+                                    f"not UTF-8 text: byte 0x{data[exc.start]:02x} cannot start a character",
+                                    hint="tree files are UTF-8 text; is this a binary file?")]) from None
+
+
+def _reader_error(exc: yaml.reader.ReaderError, text: str, file: str) -> SpecError:
+    """A character YAML refuses (a NUL byte, a control character), at its line and column."""
+    before = text[:exc.position]
+    line = before.count("\n") + 1
+    column = exc.position - (before.rfind("\n") + 1) + 1
+    character = exc.character if isinstance(exc.character, str) else chr(exc.character)
+    what = "a NUL byte" if character == "\0" else f"the control character {ord(character):#04x}"
+    return SpecError(Location(file, line, column), f"{what} cannot appear in YAML text",
+                     hint="is this a binary file?")
 
 
 class _TooLarge(Exception):

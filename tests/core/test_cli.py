@@ -95,10 +95,10 @@ def test_plugin_file_not_found_is_exit_2(capsys):
     assert "plugin does/not/exist.py: file not found" in capsys.readouterr().err
 
 
-def test_run_rejects_a_tree_file(write, capsys):
-    path = write({"t.yaml": "Succeed\n"})
-    assert main(["run", str(path)]) == 2
-    assert "takes a scenario file" in capsys.readouterr().err
+def test_run_takes_a_tree_file_as_agent_main(write, capsys):
+    path = write({"t.yaml": "Fail\n"})
+    assert main(["run", str(path)]) == 1
+    assert "main             FAILURE" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])

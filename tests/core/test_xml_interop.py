@@ -16,6 +16,7 @@ from py_trees.parsers.behaviour_tree_xml import parse_behaviour_tree_xml
 from behaviours.generic import Comparison, LogLevel, Wait
 from bt.clock import SimClock
 from bt.context import AgentContext, LeafContext
+from bt.errors import SpecErrors
 from bt.registry import default_registry
 from bt.runner import Runner
 from bt.spec import Loader, NodeSpec
@@ -216,9 +217,9 @@ def test_xml_conversion_refuses_what_xml_cannot_hold(tmp_path):
             "nested.yaml": "SetBlackboard: {value: {a: 1}, key: '{k}'}\n",
         },
     )
-    with pytest.raises(ValueError, match="a scenario file"):
+    with pytest.raises(SpecErrors, match="s.yaml:1:1: error: a scenario file"):
         tree_file_to_xml(str(tmp_path / "s.yaml"), default_registry())
-    with pytest.raises(ValueError, match="cannot be written as an XML attribute"):
+    with pytest.raises(SpecErrors, match=r"nested.yaml:1:24: error: \{'a': 1\} cannot be written as an XML attribute"):
         tree_file_to_xml(str(tmp_path / "nested.yaml"), default_registry())
 
 
@@ -246,7 +247,7 @@ def test_yaml_to_xml_to_yaml_gives_the_same_trees(tmp_path):
         back.parent.mkdir(parents=True, exist_ok=True)
         try:
             xml_text = tree_file_to_xml(str(path), registry)
-        except ValueError as exc:
+        except SpecErrors as exc:
             assert "cannot be written as an XML attribute" in str(exc)
             refused.append(name)
             continue
@@ -262,11 +263,12 @@ def test_yaml_to_xml_to_yaml_gives_the_same_trees(tmp_path):
 def test_xml_to_yaml_types_attributes_by_port(node_registry):
     text = xml_to_tree_yaml(MAIN_XML, default_registry())
     assert "duration: 0.5" in text and "wait: false" in text and "remap: {seconds: 0.25" in text
-    with pytest.raises(ValueError, match="unknown port 'durration'"):
+    with pytest.raises(SpecErrors, match="unknown port 'durration'"):
         xml_to_tree_yaml(
             '<root><BehaviorTree ID="t"><Wait durration="1"/></BehaviorTree></root>', default_registry()
         )
-    with pytest.raises(ValueError, match="expected float, got 'soon'"):
+    with pytest.raises(SpecErrors, match="<xml>:1:43: error: _xml_/Wait: port 'duration' \\(float\\): expected float, "
+                       "got string 'soon'"):
         xml_to_tree_yaml(
             '<root><BehaviorTree ID="t"><Wait duration="soon"/></BehaviorTree></root>', default_registry()
         )
