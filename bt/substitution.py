@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import json
 import re
+import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -322,7 +323,8 @@ def substitute(agents: list[AgentSpec], rules: list[Rule]) -> Substituted:
 def _replace(node: NodeSpec, rule: Rule, errors: list[SpecError]) -> None:
     target = rule.target
     if isinstance(target, TestNodeConfig):
-        cls = type("TestNode", (TestNode,), {"CONFIG": target, "NAMESPACE": node.namespace, "__module__": __name__})
+        body = {"CONFIG": target, "NAMESPACE": node.namespace, "__module__": __name__}
+        cls = types.new_class("TestNode", (TestNode,), {"register": False}, lambda ns: ns.update(body))
         node.leaf = LeafInfo("TestNode", cls, f"substitution rule '{rule.filter}'")
         node.tag = "TestNode"
         node.ports = {}
