@@ -36,10 +36,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
 
 from bt.clock import SimClock
+from bt.context import LeafContext
 from bt.errors import Location, SpecError, SpecErrors, suggestion
+from bt.ports import Leaf
 from bt.registry import LeafInfo, Registry
 from bt.spec import AgentSpec, NodeSpec
 from bt.yamlsrc import Y, decode, load_text
@@ -92,7 +94,7 @@ def node_paths(node: NodeSpec, agent: str) -> list[str]:
     return [full, without_agent, bt_cpp]
 
 
-class TestNode(BehaviourWithPorts, register=False):
+class TestNode(Leaf, register=False):
     """Return a configured status, at once or after a delay in sim time, then run the configured scripts."""
 
     __test__ = False
@@ -106,11 +108,8 @@ class TestNode(BehaviourWithPorts, register=False):
         self.clock: SimClock | None = None
         self.until = 0.0
 
-    def setup(self, **kwargs: Any) -> None:
-        clock = kwargs.get("clock")
-        if not isinstance(clock, SimClock) and self.CONFIG.async_delay_ms > 0:
-            raise RuntimeError(f"{self.name}: an async_delay needs the runner's sim clock (setup(clock=SimClock))")
-        self.clock = clock if isinstance(clock, SimClock) else None
+    def setup(self, context: LeafContext) -> None:
+        self.clock = context.need("clock") if self.CONFIG.async_delay_ms > 0 else context.clock
 
     def initialise(self) -> None:
         now = self.clock.now if self.clock is not None else 0.0
@@ -329,8 +328,9 @@ def _replace(node: NodeSpec, rule: Rule, errors: list[SpecError]) -> None:
         node.tag = "TestNode"
         node.ports = {}
         return
-    kept = {port: binding for port, binding in node.ports.items() if port in target.inputs or port in target.outputs}
-    for port, info in target.inputs.items():
+    declared = {**target.inputs, **target.outputs, **target.inouts}
+    kept = {port: binding for port, binding in node.ports.items() if port in declared}
+    for port, info in {**target.inputs, **target.inouts}.items():
         if port not in kept and info.required and info.default_value is None:
             errors.append(SpecError(rule.loc, f"rule '{rule.filter}': '{target.tag}' needs input port '{port}', "
                                     f"which {node.path} ({node.tag}) does not bind", node.path))
