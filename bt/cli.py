@@ -1,4 +1,4 @@
-"""The ``bt`` command: validate, run, show, leaves, trace.
+"""The ``bt`` command: validate, run, show, leaves, schema, trace.
 
 Exit codes: 0 every root succeeded (and the scene's criteria hold), 1 a root failed or time ran out,
 2 invalid input (errors printed as ``file:line:col: error: path: message``), 130/143 interrupted.
@@ -198,6 +198,24 @@ def _palette_xml(registry: Registry) -> str:
         lines.append(f"    </{kind}>")
     lines += ["  </TreeNodesModel>", "</root>"]
     return "\n".join(lines)
+
+
+# -- schema -------------------------------------------------------------------------------------------------
+def cmd_schema(args: argparse.Namespace) -> int:
+    from bt.schema import json_schema, xsd
+
+    registry = _registry(args)
+    if args.format == "xsd":
+        text = xsd(registry)
+    else:
+        text = json.dumps(json_schema(registry), indent=2) + "\n"
+    if args.output:
+        with open(args.output, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        print(f"wrote {args.output}")
+    else:
+        sys.stdout.write(text)
+    return 0
 
 
 # -- trace ----------------------------------------------------------------------------------------------------
@@ -496,6 +514,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--all", action="store_true", help="include the built-in control nodes")
     plugin_arg(p)
     p.set_defaults(func=cmd_leaves)
+
+    p = sub.add_parser("schema", help="JSON Schema of scenario and tree files (or an XSD of their XML)")
+    p.add_argument("--format", choices=["json", "xsd"], default="json",
+                   help="json: JSON Schema draft 2020-12 for editors; xsd: XML Schema of BehaviorTree.CPP XML")
+    p.add_argument("--output", "-o", metavar="FILE", help="write to FILE instead of stdout")
+    plugin_arg(p)
+    p.set_defaults(func=cmd_schema)
 
     p = sub.add_parser("trace", help="print a trace's per-agent timeline")
     p.add_argument("file")

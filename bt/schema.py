@@ -1,0 +1,688 @@
+"""Editor schemas of scenario and tree files: a JSON Schema (draft 2020-12) and an XSD for BT.CPP XML.
+
+Both are generated from the same declarations the loader checks files against: the leaf registry (every
+tag's ports, types, defaults, descriptions), the control-node catalog (:mod:`bt.catalog`), the world fields
+(:class:`bt.spec.WorldSpec`) and the options each scene and robot model declares (:mod:`bt.sim`). A leaf
+package that registers through ``bt.leaves`` (or ``--plugin``) appears in the schema without any change here.
+
+The JSON Schema says what a schema can say: tags, port and parameter names, literal types, enums, required
+ports, ``{key}`` reference syntax, scene and robot options. What needs the whole scenario (barrier deadlocks,
+a SubTree id defined in an include, a ``{key}`` read before it is written) ``bt validate`` keeps. The schema
+never refuses a file the loader accepts: where the loader is more permissive than a JSON type (a ``str``
+port takes a number, an enum takes a member's name), the schema is too.
+
+:func:`xsd` writes an XML Schema for the XML ``bt show --format xml`` writes (:mod:`bt.xmlconv`), in the
+compact form BT.CPP's ``writeTreeXSD`` uses: one element per tag, ports and parameters as typed attributes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import inspect
+import re
+import types
+import typing
+import xml.etree.ElementTree as ET
+from typing import Any
+
+import numpy as np
+
+from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, ParallelPolicy, Param, Reference
+from bt.registry import LeafInfo, Registry
+from bt.spec import _KEY_RE, _NAME_RE, RESERVED_NAMESPACES, WorldSpec
+from bt.types import type_name
+
+JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+SCHEMA_ID = "https://bt-coop.invalid/schema/bt-files.json"
+
+REFERENCE_PATTERN = r"^\{\s*" + _KEY_RE.pattern[1:-1] + r"\s*\}$"
+"""A ``{key}`` or ``{/absolute/key}`` blackboard reference, as the loader reads one (spaces inside allowed)."""
+
+_NO_BRACES = r"^[^{}]*$"  # a string literal: the loader reads any '{' or '}' as a (malformed) reference
+_NODE_NAME = r"^[^/#]+$"
+_FLOAT_MAX = 1.7976931348623157e308
+
+SCENARIO_KEYS = {
+    "name": "scenario name shown in traces (default: the file name)",
+    "description": "free text",
+    "world": "the world: a mapping, or `none` for a tree without physics",
+    "agents": "agent name -> its robot, tree and initial blackboard",
+    "shared": "initial values of the shared namespace (`/shared/<key>`)",
+}
+AGENT_KEYS = {
+    "tree": "a tree file (a path ending in .yaml/.yml, relative to the scenario) or an inline tree",
+    "robot": "physics worlds only: {model: NAME, base: [x, y, z, yaw_deg], ...model options}",
+    "blackboard": "initial values of the agent's namespace (`/<agent>/<key>`)",
+}
+LIBRARY_KEYS = {
+    "include": "other tree files (one name or a list, relative to this file) whose trees become available",
+    "main": "the tree an agent runs (default: the first of this file's own trees)",
+    "trees": "tree id -> its root node",
+}
+WORLD_DOCS = {
+    "scene": "a scene of bt.sim, or none (no physics)",
+    "seed": "seeds the world's random generator (scene perturbations, sensor noise)",
+    "physics_hz": "physics steps per simulated second (a whole multiple of tick_hz)",
+    "tick_hz": "behaviour-tree ticks per simulated second",
+    "max_sim_time": "the run stops (exit code 1) after this many sim seconds",
+    "options": "scene options, checked against the scene's declared options",
+}
+# Bounds the loader checks on world fields (bt.spec.Loader._world).
+WORLD_BOUNDS: dict[str, dict[str, float]] = {
+    "seed": {"minimum": 0},
+    "physics_hz": {"exclusiveMinimum": 0},
+    "tick_hz": {"exclusiveMinimum": 0},
+    "max_sim_time": {"exclusiveMinimum": 0},
+}
+ROBOT_BASE_DOC = "[x, y, z, yaw_deg]: metres and degrees, world frame"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Types -> JSON Schema
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _enum_values(tp: type[enum.Enum]) -> list[Any]:
+    """Values the loader accepts for an enum: each member's value, then its name (``start``, ``START``)."""
+    values: list[Any] = [m.value for m in tp]
+    values += [m.name for m in tp if m.name not in values]
+    return values
+
+
+def literal_schema(tp: Any) -> dict[str, Any] | None:
+    """The JSON Schema of the YAML literals :func:`bt.types.convert` accepts for ``tp``.
+
+    Returns None when no literal fits (a port of a class type only takes a ``{key}`` reference).
+    """
+    if tp is Any or tp is object:
+        return {}
+    if tp is Reference:
+        return None
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        options = [s for s in (literal_schema(a) for a in typing.get_args(tp)) if s is not None]
+        if not options:
+            return None
+        return options[0] if len(options) == 1 else {"anyOf": options}
+    if tp is type(None):
+        return {"type": "null"}
+    if isinstance(tp, type) and issubclass(tp, enum.Enum):
+        return {"enum": _enum_values(tp)}
+    if tp is bool:
+        return {"type": "boolean"}
+    if tp is int:
+        return {"type": "integer"}
+    if tp is float:
+        return {"type": "number", "minimum": -_FLOAT_MAX, "maximum": _FLOAT_MAX}  # refuses .inf and -.inf
+    if tp is str:
+        return {"type": ["string", "number"], "pattern": _NO_BRACES}
+    if tp is np.ndarray:
+        return {"$ref": "#/$defs/numberArray"}
+    if tp is dict or origin is dict:
+        schema: dict[str, Any] = {"type": "object"}
+        if origin is dict:
+            value = literal_schema(typing.get_args(tp)[1])
+            if value is not None:
+                schema["additionalProperties"] = value
+        return schema
+    if tp is list or origin is list:
+        args = typing.get_args(tp)
+        schema = {"type": "array"}
+        if args:
+            schema["items"] = _value_schema(args[0])
+        return schema
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return {"type": "array", "items": _value_schema(args[0])}
+        return {"type": "array", "prefixItems": [_value_schema(a) for a in args], "items": False,
+                "minItems": len(args)}
+    return None
+
+
+def _value_schema(tp: Any) -> dict[str, Any]:
+    """An element of a list literal: a literal only (the loader reads references only as whole values)."""
+    schema = literal_schema(tp)
+    return schema if schema is not None else {"not": {}}
+
+
+def _input_schema(tp: Any) -> dict[str, Any]:
+    """A literal of the type, or a ``{key}`` reference."""
+    literal = literal_schema(tp)
+    if literal is None:
+        return {"$ref": "#/$defs/reference"}
+    if literal == {}:
+        return {}
+    return {"anyOf": [{"$ref": "#/$defs/reference"}, literal]}
+
+
+def _plain_default(value: Any) -> Any:
+    if isinstance(value, enum.Enum):
+        return value.value
+    if isinstance(value, tuple):
+        return [_plain_default(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if value is None or isinstance(value, (bool, int, float, str, list, dict)):
+        return value
+    return None
+
+
+def _documented(schema: dict[str, Any], text: str, kind: str, default: Any = None, has_default: bool = False,
+                ) -> dict[str, Any]:
+    """Add hover text (``description`` and ``markdownDescription``) and the default to a property schema."""
+    summary = f"{kind}, default {_show(default)}" if has_default else kind
+    schema = dict(schema)
+    schema["description"] = f"{text} ({summary})" if text else summary
+    schema["markdownDescription"] = (f"{text}\n\n" if text else "") + f"`{summary}`"
+    if has_default and _plain_default(default) is not None:
+        schema["default"] = _plain_default(default)
+    return schema
+
+
+def _show(value: Any) -> str:
+    plain = _plain_default(value)
+    if plain is None:
+        return "null" if value is None else repr(value)
+    if isinstance(plain, bool):
+        return "true" if plain else "false"
+    return str(plain)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Nodes
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _leaf_body(leaf: LeafInfo) -> dict[str, Any]:
+    properties: dict[str, Any] = {"name": {"$ref": "#/$defs/nodeName"}}
+    required: list[str] = []
+    for port in leaf.ports():
+        if port.direction == "output":
+            schema = {"$ref": "#/$defs/reference"}
+            kind = f"output port: {port.type}, a {{key}} to write"
+            properties[port.name] = _documented(schema, port.description, kind)
+            continue
+        info = leaf.inputs[port.name]
+        kind = f"input port: {port.type}" + (", required" if port.required else "")
+        properties[port.name] = _documented(_input_schema(info.data_type), port.description, kind,
+                                            port.default, has_default=not port.required)
+        if port.required:
+            required.append(port.name)
+    body: dict[str, Any] = {
+        "type": "object" if required else ["object", "null"],
+        "properties": properties,
+        "additionalProperties": False,
+    }
+    if required:
+        body["required"] = required
+    return body
+
+
+def _param_schema(param: Param) -> dict[str, Any]:
+    if param.type is Reference:
+        return {"$ref": "#/$defs/reference"}
+    literal = literal_schema(param.type)
+    if literal is None:
+        literal = {}
+    if param.minimum is not None:
+        bounded = {"minimum": param.minimum}
+        if param.also:
+            literal = {**literal, "anyOf": [bounded, {"enum": list(param.also)}]}
+        else:
+            literal = {**literal, **bounded}
+    # A parameter may read a {key} that an enclosing SubTree remaps to a literal.
+    return {"anyOf": [{"$ref": "#/$defs/reference"}, literal]} if literal else {}
+
+
+def _control_body(control: ControlDef) -> dict[str, Any]:
+    properties: dict[str, Any] = {"name": {"$ref": "#/$defs/nodeName"}}
+    required: list[str] = []
+    structural = STRUCTURAL_KEYS.get(control.kind)
+    if structural == "children":
+        properties["children"] = {"type": "array", "items": {"$ref": "#/$defs/node"}, "minItems": 1,
+                                  "description": "the child nodes, ticked in order"}
+        required.append("children")
+    elif structural == "child":
+        properties["child"] = {
+            "anyOf": [{"$ref": "#/$defs/node"},
+                      {"type": "array", "items": {"$ref": "#/$defs/node"}, "minItems": 1, "maxItems": 1}],
+            "description": "the one child node",
+        }
+        required.append("child")
+    for name, param in control.params.items():
+        if control.kind == "subtree" and name == "remap":
+            schema: dict[str, Any] = {"type": "object",
+                                      "additionalProperties": {"anyOf": [{"$ref": "#/$defs/reference"},
+                                                                         {"pattern": _NO_BRACES}]}}
+        else:
+            schema = _param_schema(param)
+        kind = f"parameter: {type_name(param.type)}" + (", required" if param.required else "")
+        properties[name] = _documented(schema, param.doc, kind, param.default, has_default=not param.required)
+        if param.required:
+            required.append(name)
+    body = {"type": "object", "properties": properties, "required": required, "additionalProperties": False}
+    if control.tag in CONTROL_RULES:
+        body["allOf"] = CONTROL_RULES[control.tag]
+    return body
+
+
+# Rules between parameters that bt.spec checks on one node and a schema can state too.
+CONTROL_RULES: dict[str, list[dict[str, Any]]] = {
+    "Parallel": [{
+        "if": {"properties": {"policy": {"enum": [ParallelPolicy.SUCCESS_ON_SELECTED.value,
+                                                  ParallelPolicy.SUCCESS_ON_SELECTED.name]}}, "required": ["policy"]},
+        "then": {"required": ["selected"], "properties": {"selected": {"type": "array", "minItems": 1}}},
+        "else": {"properties": {"selected": {"type": "null",
+                                             "description": "'selected' only applies to success_on_selected"}}},
+    }],
+    "Sync": [{"properties": {"parties": {"anyOf": [{"const": "auto"}, {"type": "array"},
+                                                   {"$ref": "#/$defs/reference"}]}}}],
+}
+
+
+def _hover(summary: str, kind: str) -> dict[str, str]:
+    return {"description": f"{summary} ({kind})" if summary else kind,
+            "markdownDescription": (f"{summary}\n\n" if summary else "") + f"`{kind}`"}
+
+
+def _node_defs(registry: Registry) -> dict[str, Any]:
+    tags: dict[str, Any] = {}
+    bare: list[str] = []
+    for tag, control in CONTROL.items():
+        alias = f", alias of {control.canonical}" if control.canonical else ""
+        tags[tag] = {"title": tag, **_control_body(control), **_hover(control.doc, f"{control.kind}{alias}")}
+    for leaf in registry.leaves():
+        body = _leaf_body(leaf)
+        if "required" not in body:
+            bare.append(leaf.tag)
+        kind = getattr(leaf.cls, "KIND", "action")
+        tags[leaf.tag] = {"title": leaf.tag, **body, **_hover(leaf.summary, f"leaf ({kind}) from {leaf.source}")}
+    return {
+        "node": {
+            "description": "a node: a mapping of one tag to its parameters and ports (or a bare tag)",
+            "anyOf": [
+                {"$ref": "#/$defs/nodeMapping"},
+                {"type": "string", "enum": bare, "description": "a leaf without required ports, by tag"},
+            ],
+        },
+        "nodeMapping": {
+            "type": "object",
+            "properties": tags,
+            "additionalProperties": False,
+            "minProperties": 1,
+            "maxProperties": 1,
+        },
+    }
+
+
+# ---------------------------------------------------------------------------------------------------------
+# World, robots, scenario, files
+# ---------------------------------------------------------------------------------------------------------
+
+
+def _option_schema(option: Any) -> dict[str, Any]:
+    """A scene or robot option (:class:`bt.sim.options.OptionSpec`): ``list`` is a list of numbers."""
+    accepted = option.type if isinstance(option.type, tuple) else (option.type,)
+    schemas = []
+    for tp in accepted:
+        if tp is list:
+            schemas.append({"type": "array", "items": {"type": "number"}})
+        else:
+            schema = literal_schema(tp)
+            schemas.append(schema if schema is not None else {})
+    schema = schemas[0] if len(schemas) == 1 else {"anyOf": schemas}
+    if getattr(option, "choices", None):
+        schema = {"enum": list(option.choices)}
+    kind = "option: " + " | ".join("list[float]" if tp is list else type_name(tp) for tp in accepted)
+    return _documented(schema, option.doc, kind, option.default, has_default=True)
+
+
+def _options_object(declared: dict[str, Any]) -> dict[str, Any]:
+    return {"type": ["object", "null"], "properties": {k: _option_schema(o) for k, o in declared.items()},
+            "additionalProperties": False}
+
+
+def _world_def() -> dict[str, Any]:
+    from bt.sim import SCENES
+
+    hints = typing.get_type_hints(WorldSpec)
+    properties: dict[str, Any] = {}
+    for spec_field in dataclasses.fields(WorldSpec):
+        if spec_field.name == "loc":
+            continue
+        if spec_field.name == "scene":
+            schema: dict[str, Any] = {"enum": ["none", *sorted(SCENES)]}
+        elif spec_field.name == "options":
+            schema = {"type": ["object", "null"]}
+        else:
+            schema = {**(literal_schema(hints[spec_field.name]) or {}), **WORLD_BOUNDS.get(spec_field.name, {})}
+        default = spec_field.default if spec_field.default is not dataclasses.MISSING else None
+        has_default = spec_field.default is not dataclasses.MISSING
+        properties[spec_field.name] = _documented(schema, WORLD_DOCS.get(spec_field.name, ""),
+                                                  type_name(hints[spec_field.name]), default, has_default)
+    rules: list[dict[str, Any]] = [{
+        "if": {"anyOf": [{"not": {"required": ["scene"]}}, {"properties": {"scene": {"const": "none"}}}]},
+        "then": {"properties": {"options": {"type": ["object", "null"], "maxProperties": 0,
+                                            "description": "world 'none' takes no options"}}},
+    }]
+    for name in sorted(SCENES):
+        scene = SCENES[name]
+        rules.append({
+            "if": {"properties": {"scene": {"const": name}}, "required": ["scene"]},
+            "then": {"properties": {"options": {**_options_object(scene.OPTIONS),
+                                                **_hover(_summary(scene), f"options of scene {name}")}}},
+        })
+    return {
+        "anyOf": [
+            {"enum": ["none", None], "description": "a world without physics"},
+            {"type": "object", "properties": properties, "additionalProperties": False, "allOf": rules},
+        ],
+    }
+
+
+def _summary(obj: Any) -> str:
+    doc = inspect.getdoc(obj) or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""
+
+
+def _robot_def() -> dict[str, Any]:
+    from bt.sim import ROBOT_MODELS
+
+    base = _documented({"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4},
+                       ROBOT_BASE_DOC, "tuple[float, float, float, float]")
+    rules = []
+    for model in sorted(ROBOT_MODELS):
+        declared = ROBOT_MODELS[model].OPTIONS
+        rules.append({
+            "if": {"properties": {"model": {"const": model}}, "required": ["model"]},
+            "then": {"properties": {"model": True, "base": True,
+                                    **{k: _option_schema(o) for k, o in declared.items()}},
+                     "additionalProperties": False},
+        })
+    model_doc = {m: _summary(ROBOT_MODELS[m]) for m in sorted(ROBOT_MODELS)}
+    return {
+        "type": "object",
+        "description": AGENT_KEYS["robot"],
+        "properties": {
+            "model": {"enum": sorted(ROBOT_MODELS), "description": "; ".join(f"{k}: {v}" for k, v in model_doc.items())},
+            "base": base,
+        },
+        "required": ["model"],
+        "allOf": rules,
+    }
+
+
+def _blackboard_def(what: str) -> dict[str, Any]:
+    return {"type": ["object", "null"], "description": what,
+            "propertyNames": {"pattern": _KEY_RE.pattern.replace("^/?", "^", 1)}}
+
+
+def _scenario_def() -> dict[str, Any]:
+    agent = {
+        "type": "object",
+        "properties": {
+            "tree": {"description": AGENT_KEYS["tree"],
+                     "anyOf": [{"type": "string", "pattern": r"\.ya?ml$"}, {"$ref": "#/$defs/treeFile"}]},
+            "robot": {"$ref": "#/$defs/robot"},
+            "blackboard": {"$ref": "#/$defs/blackboard"},
+        },
+        "required": ["tree"],
+        "additionalProperties": False,
+    }
+    reserved = "|".join(re.escape(n) for n in sorted(RESERVED_NAMESPACES))
+    return {
+        "type": "object",
+        "properties": {
+            "name": {"type": ["string", "number"], "description": SCENARIO_KEYS["name"]},
+            "description": {"description": SCENARIO_KEYS["description"]},
+            "world": {"$ref": "#/$defs/world", "description": SCENARIO_KEYS["world"]},
+            "agents": {
+                "type": "object",
+                "description": SCENARIO_KEYS["agents"],
+                "minProperties": 1,
+                "propertyNames": {"pattern": _NAME_RE.pattern, "not": {"pattern": f"^({reserved})$"}},
+                "additionalProperties": agent,
+            },
+            "shared": {**_blackboard_def(SCENARIO_KEYS["shared"])},
+        },
+        "required": ["world", "agents"],
+        "additionalProperties": False,
+        "if": {"properties": {"world": {"anyOf": [
+            {"enum": ["none", None]},
+            {"type": "object", "properties": {"scene": {"const": "none"}}, "required": ["scene"]},
+            {"type": "object", "not": {"required": ["scene"]}}]}}},
+        "then": {"properties": {"agents": {"additionalProperties": {"properties": {
+            "robot": {"not": {}, "description": "a robot needs a physics world (world.scene is none)"}}}}}},
+    }
+
+
+def _library_def() -> dict[str, Any]:
+    return {
+        "type": "object",
+        "properties": {
+            "include": {"description": LIBRARY_KEYS["include"],
+                        "anyOf": [{"type": "string"}, {"type": "array", "items": {"type": "string"}}]},
+            "main": {"type": ["string", "number"], "description": LIBRARY_KEYS["main"]},
+            "trees": {"type": "object", "description": LIBRARY_KEYS["trees"],
+                      "additionalProperties": {"$ref": "#/$defs/node"}},
+        },
+        "additionalProperties": False,
+        "minProperties": 1,
+    }
+
+
+def _is_library() -> dict[str, Any]:
+    """The loader's test for a library: a non-empty mapping with only the keys include, trees and main."""
+    return {"type": "object", "minProperties": 1, "propertyNames": {"enum": sorted(LIBRARY_KEYS)}}
+
+
+def json_schema(registry: Registry) -> dict[str, Any]:
+    """The JSON Schema of scenario and tree files for the leaves of ``registry``.
+
+    A file is a scenario when it is a mapping with ``agents`` or ``world``, a tree library when its keys are
+    among ``include``, ``trees`` and ``main``, else a single root node: the loader's own dispatch.
+    """
+    defs: dict[str, Any] = {
+        "reference": {"type": "string", "pattern": REFERENCE_PATTERN,
+                      "description": "a blackboard reference: {key} (this agent's or SubTree's namespace) or "
+                                     "{/shared/key} (absolute)"},
+        "nodeName": {"type": "string", "pattern": _NODE_NAME,
+                     "description": "the node's label in paths and traces (no '/' or '#')"},
+        "numberArray": {"anyOf": [{"type": "number"}, {"type": "array", "items": {"$ref": "#/$defs/numberArray"}}]},
+        **_node_defs(registry),
+        "library": _library_def(),
+        "treeFile": {"if": _is_library(), "then": {"$ref": "#/$defs/library"}, "else": {"$ref": "#/$defs/node"}},
+        "world": _world_def(),
+        "robot": _robot_def(),
+        "blackboard": _blackboard_def(AGENT_KEYS["blackboard"]),
+        "scenario": _scenario_def(),
+    }
+    return {
+        "$schema": JSON_SCHEMA_DIALECT,
+        "$id": SCHEMA_ID,
+        "title": "bt scenario and tree files",
+        "description": "Generated by `bt schema` from the leaf registry and the control-node catalog; "
+                       "`bt validate` checks what a schema cannot (SubTree ids, barriers, includes).",
+        "if": {"type": "object", "anyOf": [{"required": ["agents"]}, {"required": ["world"]}]},
+        "then": {"$ref": "#/$defs/scenario"},
+        "else": {"$ref": "#/$defs/treeFile"},
+        "$defs": defs,
+    }
+
+
+# ---------------------------------------------------------------------------------------------------------
+# XSD
+# ---------------------------------------------------------------------------------------------------------
+
+_XS = "http://www.w3.org/2001/XMLSchema"
+
+
+def _xs(parent: ET.Element | None, tag: str, **attrs: str) -> ET.Element:
+    name = f"{{{_XS}}}{tag}"
+    return ET.Element(name, attrs) if parent is None else ET.SubElement(parent, name, attrs)
+
+
+def _xsd_simple_type(tp: Any, types_: dict[str, ET.Element]) -> str:
+    """The XSD type of an attribute holding a literal of ``tp`` or a ``{key}`` (named types are shared)."""
+    if tp is Reference:
+        return "blackboardType"
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        members = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(members) == 1:
+            return _xsd_simple_type(members[0], types_)
+        return "stringOrBlackboardType"
+    if isinstance(tp, type) and issubclass(tp, enum.Enum):
+        name = f"{tp.__name__}OrBlackboardType"
+        if name not in types_:
+            element = _xs(None, "simpleType", name=name)
+            union = _xs(element, "union", memberTypes="blackboardType")
+            inner = _xs(_xs(union, "simpleType"), "restriction", base="xs:string")
+            for value in _enum_values(tp):
+                _xs(inner, "enumeration", value=str(value))
+            types_[name] = element
+        return name
+    if tp is bool:
+        return "booleanOrBlackboardType"
+    if tp is int:
+        return "integerOrBlackboardType"
+    if tp is float:
+        return "doubleOrBlackboardType"
+    if tp is Any or tp is object or tp is str or tp is list or origin in (list, tuple) or tp is np.ndarray:
+        return "stringOrBlackboardType"  # lists are written a;b;c
+    return "blackboardType"
+
+
+_XSD_COMMON = """
+<xs:schema xmlns:xs="http://www.w3.org/2001/XMLSchema">
+  <xs:simpleType name="blackboardType">
+    <xs:restriction base="xs:string"><xs:pattern value="\\{[^{}]*\\}"/></xs:restriction>
+  </xs:simpleType>
+  <xs:simpleType name="trueFalse">
+    <xs:restriction base="xs:string"><xs:enumeration value="true"/><xs:enumeration value="false"/></xs:restriction>
+  </xs:simpleType>
+  <xs:simpleType name="booleanOrBlackboardType"><xs:union memberTypes="trueFalse blackboardType"/></xs:simpleType>
+  <xs:simpleType name="integerOrBlackboardType"><xs:union memberTypes="xs:integer blackboardType"/></xs:simpleType>
+  <xs:simpleType name="doubleOrBlackboardType"><xs:union memberTypes="xs:double blackboardType"/></xs:simpleType>
+  <xs:simpleType name="stringOrBlackboardType"><xs:union memberTypes="xs:string blackboardType"/></xs:simpleType>
+  <xs:attributeGroup name="commonAttributeGroup">
+    <xs:attribute name="name" type="xs:string" use="optional"/>
+  </xs:attributeGroup>
+  <xs:complexType name="portType">
+    <xs:simpleContent>
+      <xs:extension base="xs:string">
+        <xs:attribute name="name" type="xs:string" use="required"/>
+        <xs:attribute name="type" type="xs:string" use="optional"/>
+        <xs:attribute name="default" type="xs:string" use="optional"/>
+      </xs:extension>
+    </xs:simpleContent>
+  </xs:complexType>
+  <xs:complexType name="treeNodesModelNodeType">
+    <xs:sequence>
+      <xs:choice minOccurs="0" maxOccurs="unbounded">
+        <xs:element name="input_port" type="portType"/>
+        <xs:element name="output_port" type="portType"/>
+        <xs:element name="inout_port" type="portType"/>
+      </xs:choice>
+      <xs:element name="MetadataFields" minOccurs="0">
+        <xs:complexType><xs:sequence>
+          <xs:element name="Metadata" minOccurs="0" maxOccurs="unbounded">
+            <xs:complexType><xs:anyAttribute processContents="skip"/></xs:complexType>
+          </xs:element>
+        </xs:sequence></xs:complexType>
+      </xs:element>
+    </xs:sequence>
+    <xs:attribute name="ID" type="xs:string" use="required"/>
+  </xs:complexType>
+  <xs:element name="root">
+    <xs:complexType>
+      <xs:sequence>
+        <xs:choice minOccurs="0" maxOccurs="unbounded">
+          <xs:element ref="include"/>
+          <xs:element ref="BehaviorTree"/>
+        </xs:choice>
+        <xs:element ref="TreeNodesModel" minOccurs="0"/>
+      </xs:sequence>
+      <xs:attribute name="BTCPP_format" type="xs:string" use="required"/>
+      <xs:attribute name="main_tree_to_execute" type="xs:string" use="optional"/>
+    </xs:complexType>
+  </xs:element>
+  <xs:element name="include">
+    <xs:complexType><xs:attribute name="path" type="xs:string" use="required"/></xs:complexType>
+  </xs:element>
+  <xs:element name="BehaviorTree">
+    <xs:complexType>
+      <xs:group ref="oneNodeGroup"/>
+      <xs:attribute name="ID" type="xs:string" use="required"/>
+    </xs:complexType>
+  </xs:element>
+  <xs:element name="TreeNodesModel">
+    <xs:complexType>
+      <xs:choice minOccurs="0" maxOccurs="unbounded">
+        <xs:element name="Action" type="treeNodesModelNodeType"/>
+        <xs:element name="Condition" type="treeNodesModelNodeType"/>
+        <xs:element name="Control" type="treeNodesModelNodeType"/>
+        <xs:element name="Decorator" type="treeNodesModelNodeType"/>
+        <xs:element name="SubTree" type="treeNodesModelNodeType"/>
+      </xs:choice>
+    </xs:complexType>
+  </xs:element>
+</xs:schema>
+"""
+
+
+def _documentation(parent: ET.Element, text: str) -> None:
+    if text:
+        _xs(_xs(parent, "annotation"), "documentation").text = text
+
+
+def xsd(registry: Registry) -> str:
+    """An XML Schema of BT.CPP v4 XML (compact form) for the control nodes and the leaves of ``registry``.
+
+    Each tag is an element of type ``<Tag>Type``: composites hold any number of nodes, decorators exactly one,
+    leaves none; ports and parameters are attributes typed as the literal or a ``{key}``; required ones are
+    ``use="required"``. ``SubTree`` takes ``ID`` and any further attribute (its remapping).
+    """
+    ET.register_namespace("xs", _XS)
+    schema = ET.fromstring(_XSD_COMMON)
+    named: dict[str, ET.Element] = {}
+    group = _xs(None, "group", name="oneNodeGroup")
+    choice = _xs(group, "choice")
+    node_types: list[ET.Element] = []
+
+    def attribute(parent: ET.Element, name: str, tp: Any, required: bool, doc: str) -> None:
+        attr = _xs(parent, "attribute", name=name, type=_xsd_simple_type(tp, named))
+        if required:
+            attr.set("use", "required")
+        _documentation(attr, doc)
+
+    tags: list[tuple[str, str, str, list[tuple[str, Any, bool, str]]]] = []
+    for tag, control in CONTROL.items():
+        params = [] if control.kind == "subtree" else [
+            (name, p.type, p.required, p.doc) for name, p in control.params.items()]
+        tags.append((tag, control.kind, control.doc, params))
+    for leaf in registry.leaves():
+        ports = [(p.name, Reference if p.direction == "output" else leaf.inputs[p.name].data_type,
+                  p.required and p.direction == "input", p.description) for p in leaf.ports()]
+        tags.append((leaf.tag, "leaf", leaf.summary, ports))
+    for tag, kind, doc, attrs in tags:
+        _xs(choice, "element", name=tag, type=f"{tag}Type")
+        complex_type = _xs(None, "complexType", name=f"{tag}Type")
+        _documentation(complex_type, doc)
+        if kind == "composite":
+            _xs(complex_type, "group", ref="oneNodeGroup", minOccurs="1", maxOccurs="unbounded")
+        elif kind == "decorator":
+            _xs(complex_type, "group", ref="oneNodeGroup", minOccurs="1", maxOccurs="1")
+        for name, tp, required, text in attrs:
+            attribute(complex_type, name, tp, required, text)
+        _xs(complex_type, "attributeGroup", ref="commonAttributeGroup")
+        if kind == "subtree":
+            _xs(complex_type, "attribute", name="ID", type="xs:string", use="required")
+            _xs(complex_type, "anyAttribute", processContents="skip")
+        node_types.append(complex_type)
+    for element in (*named.values(), group, *node_types):
+        schema.append(element)
+    ET.indent(schema)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(schema, encoding="unicode") + "\n"
