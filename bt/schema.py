@@ -200,9 +200,15 @@ def _leaf_body(leaf: LeafInfo) -> dict[str, Any]:
     required: list[str] = []
     for port in leaf.ports():
         if port.direction == "output":
-            schema = {"$ref": "#/$defs/reference"}
             kind = f"output port: {port.type}, a {{key}} to write"
-            properties[port.name] = _documented(schema, port.description, kind)
+            properties[port.name] = _documented({"$ref": "#/$defs/reference"}, port.description, kind)
+            continue
+        if port.direction == "inout":
+            kind = f"in/out port: {port.type}, a {{key}} to read and write back" + (
+                ", required" if port.required else "")
+            properties[port.name] = _documented({"$ref": "#/$defs/reference"}, port.description, kind)
+            if port.required:
+                required.append(port.name)
             continue
         info = leaf.inputs[port.name]
         kind = f"input port: {port.type}" + (", required" if port.required else "")
@@ -664,8 +670,8 @@ def xsd(registry: Registry) -> str:
             (name, p.type, p.required, p.doc) for name, p in control.params.items()]
         tags.append((tag, control.kind, control.doc, params))
     for leaf in registry.leaves():
-        ports = [(p.name, Reference if p.direction == "output" else leaf.inputs[p.name].data_type,
-                  p.required and p.direction == "input", p.description) for p in leaf.ports()]
+        ports = [(p.name, leaf.inputs[p.name].data_type if p.direction == "input" else Reference,
+                  p.required and p.direction != "output", p.description) for p in leaf.ports()]
         tags.append((leaf.tag, "leaf", leaf.summary, ports))
     for tag, kind, doc, attrs in tags:
         _xs(choice, "element", name=tag, type=f"{tag}Type")

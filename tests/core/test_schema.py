@@ -198,3 +198,12 @@ def test_cli_writes_the_schema_and_the_xsd(tmp_path, capsys):
     assert main(["schema", "--format", "xsd", "--plugin", str(PLUGIN)]) == 0
     text = capsys.readouterr().out
     assert text.startswith("<?xml") and 'name="HeftType"' in text
+
+
+def test_an_inout_port_takes_only_a_reference():
+    schema = json_schema(default_registry([str(ROOT / "tests" / "core" / "plugin_leaves.py")]))
+    count = schema["$defs"]["nodeMapping"]["properties"]["Tally"]["properties"]["count"]
+    assert count["$ref"] == "#/$defs/reference" and "in/out port" in count["description"]
+    validator = jsonschema.Draft202012Validator(schema)
+    assert _errors(validator, {"Tally": {"count": "{n}", "step": 2}}) == []
+    assert _errors(validator, {"Tally": {"count": 3}})
