@@ -234,6 +234,38 @@ def cmd_trace(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- view -----------------------------------------------------------------------------------------------------
+def cmd_view(args: argparse.Namespace) -> int:
+    from bt.trace import TraceFormatError, read_trace
+    from bt.view import build_model, render_page, spec_details, video_source
+    from bt.view.video import VideoError
+
+    try:
+        records = read_trace(args.file)
+    except FileNotFoundError:
+        print(f"{args.file}: error: file not found", file=sys.stderr)
+        return EXIT_INVALID
+    except TraceFormatError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    video = None
+    if args.video:
+        try:
+            video = video_source(args.video)
+        except VideoError as exc:
+            print(str(exc), file=sys.stderr)
+            return EXIT_INVALID
+    header = records[0]
+    model = build_model(records, spec_details(header.get("file"), header.get("agents", [])))
+    page = render_page(model, video)
+    output = args.output or os.path.splitext(os.path.basename(args.file))[0] + ".html"
+    with open(output, "w", encoding="utf-8") as handle:
+        handle.write(page)
+    print(f"wrote {output} ({len(page.encode()) / 1e6:.2f} MB, {len(model['times'])} ticks, "
+          f"{len(model['nodes'])} nodes)")
+    return 0
+
+
 # -- run ------------------------------------------------------------------------------------------------------
 class _StatusLine:
     """A one-line live display on a terminal (nothing when stderr is not a terminal)."""
@@ -525,6 +557,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("trace", help="print a trace's per-agent timeline")
     p.add_argument("file")
     p.set_defaults(func=cmd_trace)
+
+    p = sub.add_parser("view", help="a trace as one self-contained HTML page (trees, timeline, video)")
+    p.add_argument("file")
+    p.add_argument("--video", metavar="VIDEO", help="the run's video (from --record), kept in step with the page")
+    p.add_argument("--output", "-o", metavar="OUT.html", help="output file (default: the trace's name .html)")
+    p.set_defaults(func=cmd_view)
     return parser
 
 
