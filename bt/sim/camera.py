@@ -4,7 +4,7 @@ Conventions:
     * pybullet's view and projection matrices are OpenGL, column-major (``reshape(4, 4, order="F")``).
     * ``transform_camera_to_world`` uses the OpenCV optical frame (x right, y down, z forward) so that
       ``intrinsics`` applies directly.
-    * Pixel sampling differs by renderer (design §7): the tiny renderer samples pixel (u, v) at
+    * Pixel sampling differs by renderer: the tiny renderer samples pixel (u, v) at
       NDC x = 2u/W - 1, y = 1 - 2(v+1)/H; EGL/OpenGL at the pixel centre. Deprojection and intrinsics
       follow the renderer that took the frame.
     * A mounted camera looks along its link's +x axis with +z up (the NAO camera frame convention).
@@ -436,3 +436,33 @@ class Camera:
             renderer=self.world.renderer,
             sim_time=self.world.sim_time,
         )
+
+
+#: Lens of the fixed scene and arm cameras: vertical field of view (deg), near and far planes (m). Far
+#: enough for a workcell, near enough to see a gripper 10 cm from the lens.
+SCENE_CAMERA_FOV_DEG = 55.0
+SCENE_CAMERA_NEAR = 0.1
+SCENE_CAMERA_FAR = 4.0
+
+
+def scene_camera(
+    world: World,
+    width: int,
+    height: int,
+    *,
+    eye: tuple[float, float, float],
+    target: tuple[float, float, float],
+    depth_noise_std: float = 0.0,
+) -> Camera:
+    """A fixed camera at ``eye`` (m) looking at ``target`` (m) with the scene cameras' lens."""
+    return Camera(
+        world,
+        width=width,
+        height=height,
+        vertical_fov_deg=SCENE_CAMERA_FOV_DEG,
+        near=SCENE_CAMERA_NEAR,
+        far=SCENE_CAMERA_FAR,
+        eye=eye,
+        target=target,
+        depth_noise_std=depth_noise_std,
+    )

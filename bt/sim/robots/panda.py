@@ -15,7 +15,7 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
-from bt.sim.camera import Camera
+from bt.sim.camera import scene_camera
 from bt.sim.options import OptionSpec
 from bt.sim.robots.base import Robot
 
@@ -83,13 +83,10 @@ class Panda(Robot):
         for camera_name, (eye, target) in CAMERA_VIEWS.items():
             self.add_camera(
                 camera_name,
-                Camera(
+                scene_camera(
                     world,
-                    width=width,
-                    height=height,
-                    vertical_fov_deg=55.0,
-                    near=0.1,
-                    far=4.0,
+                    width,
+                    height,
                     eye=tuple(transform[:3, :3] @ eye + transform[:3, 3]),
                     target=tuple(transform[:3, :3] @ target + transform[:3, 3]),
                 ),
@@ -153,10 +150,6 @@ class Panda(Robot):
     def gripper_target(self) -> float:
         """Last commanded opening (m)."""
         return self._gripper_target
-
-    def arm_positions(self) -> np.ndarray:
-        """(7,) arm joint positions (rad)."""
-        return self.joint_positions(ARM_JOINTS)
 
     def transform_end_effector_to_world(self) -> np.ndarray:
         """4x4 pose of ``panda_grasptarget`` in the world."""

@@ -1,0 +1,23 @@
+"""Scenes by name, one per module: objects, per-seed perturbations, cameras and criteria from physics."""
+
+from __future__ import annotations
+
+from bt.sim.scenes.base import Scene
+from bt.sim.scenes.basket_carry import REFERENCE_HOOK_LEFT_ARM, BasketCarryScene
+from bt.sim.scenes.empty import EmptyScene
+from bt.sim.scenes.pick_and_place import PickAndPlaceScene
+
+SCENES: dict[str, type[Scene]] = {
+    EmptyScene.NAME: EmptyScene,
+    BasketCarryScene.NAME: BasketCarryScene,
+    PickAndPlaceScene.NAME: PickAndPlaceScene,
+}
+
+__all__ = [
+    "REFERENCE_HOOK_LEFT_ARM",
+    "SCENES",
+    "BasketCarryScene",
+    "EmptyScene",
+    "PickAndPlaceScene",
+    "Scene",
+]
