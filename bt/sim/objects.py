@@ -227,7 +227,7 @@ def add_tray(world: World, center_xy: tuple[float, float], *, yaw: float = 0.0, 
 class BasketGeometry:
     """Open box with an arched handle of capsules along its long (x) axis; basket frame at the floor centre.
 
-    Defaults follow the basket a carry prototype moved (design §7): 0.26 x 0.14 x 0.20 m, 0.3 kg,
+    Defaults follow the basket a carry prototype moved: 0.26 x 0.14 x 0.20 m, 0.3 kg,
     handle capsules of radius 6 mm, 0.242 m between the handle's legs, about 0.105 m of clearance above
     the rim where forearms pass (8.5 cm from the centre). The basket stands on its two long side walls;
     floor and end walls are raised 4 cm so the toes of a robot facing an end wall fit underneath.
@@ -280,7 +280,7 @@ class BasketGeometry:
 
     def parts(self) -> list[_Part]:
         """Primitives in the basket frame: two full-height side walls as runners, a floor and end walls
-        raised by ``floor_clearance`` so a humanoid's toes fit under the ends (design §7), the handle."""
+        raised by ``floor_clearance`` so a humanoid's toes fit under the ends, the handle."""
         half_l, half_w, t, te = self.length / 2, self.width / 2, self.wall, self.end_wall
         lift = self.floor_clearance
         raised_half_h = (self.height - lift) / 2
@@ -389,7 +389,7 @@ def add_banana(world: World, position: tuple[float, float, float], yaw: float) -
     """Seven capsules (r 18 mm) on a 100° arc of radius 0.12 m, 0.12 kg, registered as ``banana``.
 
     ``position`` is the body-frame origin; put z = support height + 0.018 m to rest on a surface.
-    Rolling and spinning friction 1e-3 keep it from rocking for seconds (design §7).
+    Rolling and spinning friction 1e-3 keep it from rocking for seconds.
     """
     line = banana_centerline()
     parts = [_capsule_between(a, b, BANANA_RADIUS) for a, b in zip(line[:-1], line[1:], strict=True)]
@@ -470,13 +470,6 @@ class MovingSphere:
         fraction = (phase - begin) * self.speeds[segment] / self._lengths[segment]
         start, end = self.waypoints[segment], self.waypoints[(segment + 1) % len(self.waypoints)]
         return start + np.clip(fraction, 0.0, 1.0) * (end - start)
-
-    def velocity_at(self, time: float) -> np.ndarray:
-        """Ground-truth velocity (m/s) at ``time`` (s)."""
-        phase = time % self.period
-        segment = min(int(np.searchsorted(self._end_times, phase, side="right")), len(self._end_times) - 1)
-        start, end = self.waypoints[segment], self.waypoints[(segment + 1) % len(self.waypoints)]
-        return (end - start) / self._lengths[segment] * self.speeds[segment]
 
     def move_to_time(self, time: float) -> None:
         """Place the sphere where its path is at ``time`` (s)."""

@@ -246,7 +246,7 @@ class World:
     def ground_truth_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Simulator pose (position m, x-y-z-w quaternion) of a named body's base (centre of mass frame).
 
-        Ground truth is for tests and success criteria; leaves perceive through cameras (design §8).
+        Ground truth is for tests and success criteria; leaves perceive through cameras.
         """
         position, orientation = p.getBasePositionAndOrientation(self.body(name), physicsClientId=self.client)
         return np.array(position), np.array(orientation)

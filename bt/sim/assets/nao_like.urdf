@@ -17,8 +17,8 @@
     CameraBottom x 50.71 z 17.74 mm, pitch 39.7 deg).
   * Masses (kg): approximately the Aldebaran NAO H25 V4 "Masses" table, lumped onto these links
     (total about 5.2 kg). Shapes, radii and inertias are ours (inertia from the primitive and its mass).
-  * Effort limits are not NAO motor data: arms 2.5 N m (a carry prototype needed >= 1 N m, design
-    section 7), legs 10 N m (legs carry nothing: the base rides on a constraint).
+  * Effort limits are not NAO motor data: arms 2.5 N m (a carry prototype needed >= 1 N m;
+    0.7 dropped the basket), legs 10 N m (legs carry nothing: the base rides on a constraint).
 -->
 
 <robot name="nao_like">

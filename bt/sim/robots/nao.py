@@ -1,6 +1,6 @@
 """NAO-like humanoid: two 5-DOF arms, a head with RGB-D cameras, posed legs, base on a constraint.
 
-The base (torso) rides on a JOINT_FIXED constraint (design §7); the legs are posed kinematically from
+The base (torso) rides on a JOINT_FIXED constraint (see bt.sim.robots.mobile_base); the legs are posed kinematically from
 the torso height (crouch <-> stand) and swing while the base walks: they have no motors and their
 joint states are set every step with the animation's velocity (they carry nothing, and motor rows
 would cost solver time). Legs do not collide with the ground plane but do with objects and robots.
@@ -220,10 +220,6 @@ class Nao(Robot):
             max_efforts=dict.fromkeys(names, self.options["arm_effort"]),
             max_velocity=max_velocity,
         )
-
-    def set_head_targets(self, yaw: float, pitch: float) -> None:
-        """Head yaw and pitch targets (rad; positive pitch looks down)."""
-        self.set_joint_position_targets({"HeadYaw": yaw, "HeadPitch": pitch})
 
     def transform_hand_to_world(self, side: str) -> np.ndarray:
         """4x4 pose of the hand tip frame (``LHandTip``/``RHandTip``) in the world."""

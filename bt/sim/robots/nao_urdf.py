@@ -13,7 +13,7 @@ import numpy as np
 
 ASSET_PATH = os.path.join(os.path.dirname(os.path.dirname(__file__)), "assets", "nao_like.urdf")
 
-# NAO H25 (V3.3+) dimensions in metres (Aldebaran documentation "Links", design §7).
+# NAO H25 (V3.3+) dimensions in metres (Aldebaran documentation "Links").
 NECK_OFFSET_Z = 0.1265
 SHOULDER_OFFSET_Y = 0.098
 SHOULDER_OFFSET_Z = 0.100
@@ -50,8 +50,8 @@ HEADER = """<?xml version="1.0"?>
     CameraBottom x 50.71 z 17.74 mm, pitch 39.7 deg).
   * Masses (kg): approximately the Aldebaran NAO H25 V4 "Masses" table, lumped onto these links
     (total about 5.2 kg). Shapes, radii and inertias are ours (inertia from the primitive and its mass).
-  * Effort limits are not NAO motor data: arms 2.5 N m (a carry prototype needed >= 1 N m, design
-    section 7), legs 10 N m (legs carry nothing: the base rides on a constraint).
+  * Effort limits are not NAO motor data: arms 2.5 N m (a carry prototype needed >= 1 N m;
+    0.7 dropped the basket), legs 10 N m (legs carry nothing: the base rides on a constraint).
 -->
 """
 
