@@ -22,7 +22,7 @@ from xml.sax.saxutils import escape, quoteattr
 from bt.catalog import CONTROL
 from bt.errors import SpecErrors
 from bt.registry import PluginError, Registry, default_registry
-from bt.runner import EXIT_INVALID, Runner, RunResult
+from bt.runner import EXIT_FAILED, EXIT_INVALID, Runner, RunResult
 from bt.spec import AgentSpec, Loader, Scenario, tree_scenario
 from bt.types import type_name
 from bt.xmlsrc import is_xml_path, main_tree_problem
@@ -385,45 +385,74 @@ def cmd_batch(args: argparse.Namespace) -> int:
     for params in grid:  # validate every parameter set before starting any worker
         Loader(registry).load_scenario(args.file, overrides=batch.override_assignments(args.set, params))
     episodes = batch.plan(args.file, seeds, grid, args.set, args.out, args.plugin, args.max_sim_time)
-    done = {batch.episode_key(r["params"], r["seed"]) for r in batch.read_results(args.out)}
-    if done and not args.resume:
-        print(f"{args.out}: error: already holds {len(done)} episode results; use --resume to continue, "
-              "or another --out", file=sys.stderr)
+    try:
+        rows = batch.read_results(args.out)
+    except batch.ResultsFormatError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    if rows and not args.resume:
+        print(f"{args.out}: error: already holds {len(batch.latest_attempts(rows))} episode results; use --resume "
+              "to continue, or another --out", file=sys.stderr)
         return EXIT_INVALID
     config = batch.batch_config(args.file, args.set, args.plugin, args.max_sim_time)
-    mismatch = batch.config_mismatch(args.out, config) if done else None
+    mismatch = batch.config_mismatch(args.out, config) if rows else None
     if mismatch:
         print(f"{args.out}: error: these results were made with another configuration ({mismatch}); "
               "resume with the same scenario, --set, --plugin and --max-sim-time, or use another --out",
               file=sys.stderr)
         return EXIT_INVALID
+    dropped = batch.repair(args.out)
+    if dropped:
+        print(f"{os.path.join(args.out, batch.EPISODES_FILE)}: dropped a partial last line ({dropped} bytes: "
+              "an episode cut off while it was being recorded); that episode runs again", file=sys.stderr)
     batch.record_config(args.out, config)
+    done, attempts_made = batch.resume_state(rows, args.retry_crashed)
     todo = [e for e in episodes if e.key not in done]
-    if done:
-        print(f"resuming: {len(episodes) - len(todo)} of {len(episodes)} episodes already done", file=sys.stderr)
+    if rows:
+        again = sum(1 for e in todo if e.key in attempts_made)
+        print(f"resuming: {len(episodes) - len(todo)} of {len(episodes)} episodes already done"
+              + (f", {again} crashed one{'s' if again != 1 else ''} to run again" if again else ""), file=sys.stderr)
     progress = batch.Progress(len(todo), enabled=not args.quiet)
     stop_reason: list[str] = []
 
     def stop(signum: int, _frame: Any) -> None:
         stop_reason.append("sigterm" if signum == signal.SIGTERM else "sigint")
 
+    def on_result(row: dict[str, Any]) -> None:
+        progress.update(row["success"], retried=batch.will_retry(row, args.retry_crashed))
+
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     code = 0
     try:
-        batch.execute(todo, args.out, workers=args.workers, ray_address=args.ray,
-                      on_result=lambda row: progress.update(row["success"]), should_stop=lambda: bool(stop_reason))
+        batch.execute(todo, args.out, workers=args.workers, ray_address=args.ray, on_result=on_result,
+                      should_stop=lambda: bool(stop_reason), episode_timeout=args.episode_timeout,
+                      retry_crashed=args.retry_crashed, attempts_made=attempts_made)
     except batch.Interrupted:
         code = 143 if stop_reason and stop_reason[0] == "sigterm" else 130
         print(f"\ninterrupted: {progress.done} finished episodes are saved; run again with --resume",
               file=sys.stderr)
+    except batch.ResultsWriteError as exc:
+        print(f"\n{exc.path}: error: {exc.reason}; the {len(batch.latest_attempts(batch.read_results(args.out)))} "
+              f"episodes recorded before are intact in {os.path.join(args.out, batch.EPISODES_FILE)}"
+              + ("; free some space and run again with --resume" if exc.no_space else ""), file=sys.stderr)
+        return EXIT_FAILED
+    except batch.RayLostError as exc:
+        print(f"\nerror: {exc}; the {progress.done} episodes finished before are saved in "
+              f"{os.path.join(args.out, batch.EPISODES_FILE)}; run again with --resume", file=sys.stderr)
+        return EXIT_FAILED
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     planned = {e.key for e in episodes}
     rows = [r for r in batch.read_results(args.out) if batch.episode_key(r["params"], r["seed"]) in planned]
     summaries = batch.summarise(rows)
-    with open(os.path.join(args.out, "summary.json"), "w", encoding="utf-8") as handle:
-        json.dump(batch.summary_json(summaries), handle, indent=2)
+    summary_path = os.path.join(args.out, "summary.json")
+    try:
+        with open(summary_path, "w", encoding="utf-8") as handle:
+            json.dump(batch.summary_json(summaries), handle, indent=2)
+    except OSError as exc:
+        print(f"{summary_path}: error: {exc.strerror or exc}; the episode results are intact", file=sys.stderr)
+        code = code or EXIT_FAILED
     print(batch.format_summary(summaries))
     return code
 
@@ -448,6 +477,16 @@ def _seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError("seeds are >= 0")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError("expected 0 or more")
     return value
 
 
@@ -517,6 +556,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="batch directory (episodes.jsonl, traces/, summary.json)")
     p.add_argument("--resume", action="store_true", help="skip episodes already in OUT/episodes.jsonl")
     p.add_argument("--max-sim-time", type=_positive, default=None, help="override world.max_sim_time (s)")
+    p.add_argument("--episode-timeout", type=_positive, default=None, metavar="SECONDS",
+                   help="wall seconds an episode may run; past it its worker is killed and it is recorded as timeout")
+    p.add_argument("--retry-crashed", type=_count, default=0, metavar="N",
+                   help="run an episode whose worker died again, up to N times (each attempt is recorded)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     plugin_arg(p)
     p.set_defaults(func=cmd_batch)

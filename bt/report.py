@@ -12,7 +12,14 @@ import os
 from collections import Counter
 from typing import Any
 
-from bt.batch import format_summary, read_results, summarise, wilson_interval
+from bt.batch import (
+    ResultsFormatError,
+    format_summary,
+    latest_attempts,
+    read_results,
+    summarise,
+    wilson_interval,
+)
 
 
 class ReportError(Exception):
@@ -40,13 +47,17 @@ def write_report(out: str) -> list[str]:
     Raises:
         ReportError: When ``out`` has no episode lines or matplotlib is missing.
     """
-    rows = read_results(out)
+    try:
+        attempts = read_results(out)  # whole lines only, so a batch still running can be reported on
+    except ResultsFormatError as exc:
+        raise ReportError(str(exc)) from None
+    rows = list(latest_attempts(attempts).values())  # an episode counts by its last attempt
     if not rows:
         raise ReportError(f"{out}: no episodes.jsonl with results (run bt batch first)")
     plt = _pyplot()
     folder = os.path.join(out, "report")
     os.makedirs(folder, exist_ok=True)
-    summaries = summarise(rows)
+    summaries = summarise(attempts)
     written: list[str] = []
 
     keys = sorted({k for r in rows for k in r["params"]})
