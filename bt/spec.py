@@ -233,6 +233,10 @@ class Loader:
             apply_overrides(y, overrides)
         return self._scenario(path, y)
 
+    def scenario_from(self, path: str, y: Y) -> Scenario:
+        """Validate a scenario already held as located values (``path`` resolves its relative tree files)."""
+        return self._scenario(path, y)
+
     # -- scenario -----------------------------------------------------------------------------------------
     def _scenario(self, path: str, y: Y) -> Scenario:
         shown = self._display(path)

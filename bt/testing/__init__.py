@@ -1,0 +1,312 @@
+"""A kit for unit tests of leaves and trees: tick on a sim clock, set inputs, read outputs, advance time.
+
+:class:`TreeHarness` runs one agent's tree exactly as ``bt run`` does (the same loader, builder, LeafContext
+and lockstep runner), but a test drives it tick by tick::
+
+    from bt.testing import leaf_harness
+
+    h = leaf_harness(MyLeaf, inputs={"goal": [1.0, 0.0]})   # outputs bound to {<port name>}
+    assert h.tick() is Status.RUNNING
+    h.advance(2.0)                                          # two sim seconds pass, no tick
+    h["goal"] = [2.0, 0.0]                                  # write the agent's blackboard
+    assert h.run() is Status.SUCCESS                        # tick until the root ends
+    assert h.output("distance") == pytest.approx(1.0)
+
+Without a world the tree runs in ``world: none`` (a clock at ``tick_hz`` and a seeded random generator);
+with ``world={"scene": ..., "options": ...}`` and ``robot={"model": ...}`` it runs in that physics scene
+(pybullet, headless) with the agent's robot, and every tick steps the physics as the runner does.
+The pytest plugin (:mod:`bt.testing.plugin`, installed as a ``pytest11`` entry point) gives the fixtures
+``bt_leaf`` and ``bt_tree``, which close their worlds and clear the blackboard after each test. See
+docs/testing.md.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import py_trees
+from py_trees.common import Status
+
+from bt.errors import Location
+from bt.registry import Registry, default_registry, tag_of
+from bt.runner import Runner, RunResult
+from bt.spec import Const, Loader, Ref, Scenario
+from bt.yamlsrc import Y, load_text
+
+__all__ = ["TreeHarness", "leaf_harness", "tree_harness"]
+
+TEST_FILE = "<test>"
+
+
+def _located(value: Any, loc: Location) -> Y:
+    if isinstance(value, Y):
+        return value
+    if isinstance(value, Mapping):
+        return Y({str(k): _located(v, loc) for k, v in value.items()}, loc, {str(k): loc for k in value})
+    if isinstance(value, (list, tuple)):
+        return Y([_located(v, loc) for v in value], loc)
+    return Y(value, loc)
+
+
+def _registry_with(leaves: Iterable[type], registry: Registry | None) -> Registry:
+    base = registry or default_registry()
+    leaves = list(leaves)
+    if not leaves:
+        return base
+    combined = Registry()
+    for info in base.leaves():
+        combined.register(info.cls, info.source)
+    for cls in leaves:
+        if tag_of(cls) not in combined or combined[tag_of(cls)].cls is not cls:
+            combined.register(cls, "bt.testing")
+    return combined
+
+
+class TreeHarness:
+    """One agent's tree under test, ticked on demand.
+
+    Args:
+        tree: A tree file path (YAML or BT.CPP XML), tree YAML text, or a node as a plain mapping
+            (``{"Wait": {"duration": 1.0}}``) or tag string.
+        leaves: Leaf classes to register besides the installed ones (the leaves under test).
+        registry: The registry to start from (default: the installed leaves).
+        blackboard: The agent's initial blackboard (relative keys -> values).
+        world: ``None`` for no physics, or the scenario's ``world`` mapping (``scene``, ``options``,
+            ``physics_hz``, ``tick_hz``, ``seed``).
+        robot: The agent's robot (``{"model": "panda", "base": [...]}``) in a physics world.
+        tick_hz: Ticks per sim second without a world (a world mapping may give its own).
+        seed: The run's seed (its random generator, and the scene's randomisation).
+        agent: The agent's name: its blackboard namespace is ``/<agent>``.
+        trace: Write the run's JSON Lines trace here.
+
+    Raises:
+        bt.errors.SpecErrors: The tree (or world, or robot) is invalid, with its location.
+    """
+
+    def __init__(self, tree: str | os.PathLike[str] | Mapping[str, Any], *, leaves: Iterable[type] = (),
+                 registry: Registry | None = None, blackboard: Mapping[str, Any] | None = None,
+                 world: Mapping[str, Any] | None = None, robot: Mapping[str, Any] | None = None,
+                 tick_hz: float = 20.0, seed: int = 0, agent: str = "main", trace: str | None = None) -> None:
+        self.registry = _registry_with(leaves, registry)
+        self.agent = agent
+        loc = Location(TEST_FILE, 1, 1)
+        world_y = _located(dict(world) if world is not None else {"scene": "none", "tick_hz": tick_hz}, loc)
+        world_y.value.setdefault("max_sim_time", Y(1.0e9, loc))
+        agent_body: dict[str, Y] = {"tree": self._tree_y(tree)}
+        if robot is not None:
+            agent_body["robot"] = _located(dict(robot), loc)
+        if blackboard:
+            agent_body["blackboard"] = _located(dict(blackboard), loc)
+        scenario_y = _located({"world": world_y, "agents": {agent: _located(agent_body, loc)}}, loc)
+        path = self._scenario_path
+        self.scenario: Scenario = Loader(self.registry, check_world=world is not None).scenario_from(path, scenario_y)
+        self.runner = Runner(self.scenario, seed=seed, trace_path=trace)
+        self.runner.setup()
+        self.built = self.runner.trees[0]
+        self.statuses: list[Status] = []
+        self.ticked_at = 0.0  # sim time of the last tick
+        self._result: RunResult | None = None
+
+    def _tree_y(self, tree: Any) -> Y:
+        self._scenario_path = os.path.abspath(TEST_FILE)
+        if isinstance(tree, Mapping):
+            return _located(dict(tree), Location(TEST_FILE, 1, 1))
+        text = os.fspath(tree)
+        if os.path.isfile(text):
+            self._scenario_path = os.path.join(os.path.dirname(os.path.abspath(text)), TEST_FILE)
+            return Y(os.path.basename(text), Location(TEST_FILE, 1, 1))
+        return load_text(text, "<tree>")
+
+    # -- driving ------------------------------------------------------------------------------------------
+    @property
+    def root(self) -> py_trees.behaviour.Behaviour:
+        """The tree's root behaviour."""
+        return self.built.root
+
+    @property
+    def status(self) -> Status:
+        """The root's status after the last tick (INVALID before the first)."""
+        return self.root.status
+
+    @property
+    def now(self) -> float:
+        """Sim time (s): that of the next tick (each tick moves it on by ``1/tick_hz``; see ``ticked_at``)."""
+        return self.runner.now
+
+    def tick(self, n: int = 1) -> Status:
+        """Tick ``n`` times (once per ``1/tick_hz`` sim seconds; physics steps between ticks), even after the root
+        ended (a test may tick a finished leaf again); return the root's status."""
+        for _ in range(n):
+            self.runner.ended.pop(self.agent, None)
+            self.ticked_at = self.now
+            self.runner.tick()
+            if self.now == self.ticked_at:  # the runner keeps the time of a tick that ended the run
+                self._pass_steps(self.runner.scenario.world.steps_per_tick if self.runner._physics else 1)
+            self.statuses.append(self.root.status)
+        return self.root.status
+
+    def run(self, max_ticks: int = 10_000) -> Status:
+        """Tick until the root is no longer RUNNING; return its status.
+
+        Raises:
+            AssertionError: The root still runs after ``max_ticks`` ticks.
+        """
+        for _ in range(max_ticks):
+            if self.tick() is not Status.RUNNING:
+                return self.root.status
+        raise AssertionError(f"{self.agent}: still RUNNING after {max_ticks} ticks (t = {self.now:.3f} s)")
+
+    def advance(self, seconds: float) -> None:
+        """Let ``seconds`` of sim time pass without ticking the tree (physics still steps in a world)."""
+        runner = self.runner
+        assert runner.clock is not None
+        steps = round(seconds * runner.clock.rate_hz)
+        if steps < 0:
+            raise ValueError(f"time runs forward: {seconds} s")
+        self._pass_steps(steps)
+
+    def _pass_steps(self, steps: int) -> None:
+        runner = self.runner
+        assert runner.clock is not None
+        if runner._physics:
+            runner.world.step(steps)
+            runner.clock.sync_to(runner.world.step_count)
+        else:
+            runner.clock.advance(steps)
+
+    def halt(self) -> None:
+        """Halt the tree (its running nodes' ``terminate(INVALID)``), as a parent or a timeout would."""
+        self.root.stop(Status.INVALID)
+
+    def close(self) -> RunResult:
+        """End the run: write the trace's summary (with ``trace=``), release the world; return the run's result.
+
+        Idempotent: later calls return the first result.
+        """
+        if self._result is None:
+            runner = self.runner
+            self._result = runner._result(0.0)
+            if runner._trace is not None:
+                runner._trace.write(runner._summary(self._result))
+                runner._trace.close()
+            runner.close()
+        return self._result
+
+    def __enter__(self) -> TreeHarness:
+        return self
+
+    def __exit__(self, *_exc: Any) -> None:
+        self.close()
+
+    # -- the blackboard -----------------------------------------------------------------------------------
+    def key(self, name: str) -> str:
+        """The absolute key of a key as the tree names it (``target`` -> ``/main/target``)."""
+        return name if name.startswith("/") else f"/{self.agent}/{name}"
+
+    def __getitem__(self, name: str) -> Any:
+        """The blackboard value of a key as the tree names it (KeyError when unset)."""
+        key = self.key(name)
+        storage = py_trees.blackboard.Blackboard.storage
+        if key not in storage:
+            raise KeyError(f"{key} is not on the blackboard")
+        return storage[key]
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        py_trees.blackboard.Blackboard.set(self.key(name), value)
+
+    def __contains__(self, name: str) -> bool:
+        return self.key(name) in py_trees.blackboard.Blackboard.storage
+
+    def node(self, path: str) -> py_trees.behaviour.Behaviour:
+        """A node by its path (``main/Sequence/Wait``, or without the agent: ``Sequence/Wait``)."""
+        full = path if path.startswith(self.agent + "/") or path == self.agent else f"{self.agent}/{path}"
+        for node_path, node in self.built.nodes:
+            if node_path == full:
+                return node
+        known = ", ".join(p for p, _ in self.built.nodes)
+        raise KeyError(f"no node {full}; the tree has {known}")
+
+    def leaf(self) -> py_trees.behaviour.Behaviour:
+        """The tree's only leaf (for a leaf under test)."""
+        if len(self.built.leaves) != 1:
+            raise ValueError(f"the tree has {len(self.built.leaves)} leaves; use node(path)")
+        return self.built.leaves[0][1]
+
+    def output(self, port: str, path: str | None = None) -> Any:
+        """The value written to the key an output (or in/out) port is bound to (of the only leaf, or at ``path``).
+
+        Raises:
+            KeyError: The port is unbound, or nothing was written to its key yet.
+        """
+        spec = self._spec(path)
+        binding = spec.ports.get(port)
+        if not isinstance(binding, Ref):
+            raise KeyError(f"{spec.path}: port '{port}' is not bound to a key")
+        storage = py_trees.blackboard.Blackboard.storage
+        if binding.key not in storage:
+            raise KeyError(f"{spec.path}: port '{port}' ({binding.key}) was not written")
+        return storage[binding.key]
+
+    def input(self, port: str, value: Any, path: str | None = None) -> None:
+        """Set an input port (of the only leaf, or at ``path``): write the key it is bound to, or replace its
+        literal.
+
+        Raises:
+            KeyError: The port is not bound in the tree (it runs on its default).
+        """
+        spec = self._spec(path)
+        binding = spec.ports.get(port)
+        if isinstance(binding, Ref):
+            py_trees.blackboard.Blackboard.set(binding.key, value)
+            return
+        index = next(i for i, (leaf_path, _) in enumerate(self.built.leaves) if leaf_path == spec.path)
+        key = f"/{self.agent}/__const/n{index}_{port}"  # where bt.build stores a port's literal
+        if not isinstance(binding, Const) or key not in self.built.constants:
+            raise KeyError(f"{spec.path}: input port '{port}' is not bound in the tree; bind it to a literal or "
+                           "a {key} to set it")
+        self.built.constants[key] = value
+        py_trees.blackboard.Blackboard.set(key, value)
+
+    def _spec(self, path: str | None) -> Any:
+        leaves = [n for n in self.scenario.agents[self.agent].root.walk() if n.kind == "leaf"]
+        if path is None:
+            if len(leaves) != 1:
+                raise ValueError(f"the tree has {len(leaves)} leaves: name one by its path")
+            return leaves[0]
+        full = path if path.startswith(self.agent + "/") else f"{self.agent}/{path}"
+        for spec in leaves:
+            if spec.path == full:
+                return spec
+        raise KeyError(f"no leaf {full}")
+
+
+def tree_harness(tree: Any, **options: Any) -> TreeHarness:
+    """A :class:`TreeHarness` for ``tree`` (see its arguments)."""
+    return TreeHarness(tree, **options)
+
+
+def leaf_harness(leaf: type | str, inputs: Mapping[str, Any] | None = None, *, name: str | None = None,
+                 **options: Any) -> TreeHarness:
+    """A tree of one leaf: ``inputs`` are literals (converted to the ports' types) or ``{key}`` references;
+    every output and in/out port is bound to the key named like the port (read it with ``h.output(port)`` or
+    ``h[port]``). ``leaf`` is the class under test (registered for the test) or an installed leaf's tag."""
+    leaves = list(options.pop("leaves", ()))
+    if isinstance(leaf, type):
+        leaves.append(leaf)
+        tag = tag_of(leaf)
+        cls = leaf
+    else:
+        tag = leaf
+        registry = _registry_with(leaves, options.get("registry"))
+        cls = registry[tag].cls if tag in registry else None
+    body: dict[str, Any] = dict(inputs or {})
+    if cls is not None:
+        for port in (*getattr(cls, "OUTPUT_PORTS", {}), *getattr(cls, "INOUT_PORTS", {})):
+            body.setdefault(port, f"{{{port}}}")
+    if name is not None:
+        body["name"] = name
+    tree: Any = {tag: body} if body else tag
+    return TreeHarness(tree, leaves=leaves, **options)
+

@@ -1,0 +1,140 @@
+"""bt.testing: a user's own leaf and trees ticked on a sim clock, with and without a world; the pytest plugin;
+docs/testing.md's example is itself run as a test."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+from py_trees.common import Status
+from py_trees.ports import PortInformation
+
+from bt.context import LeafContext
+from bt.errors import SpecErrors
+from bt.ports import Leaf
+from bt.testing import TreeHarness, leaf_harness
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class Countdown(Leaf, register=False):
+    """RUNNING for `ticks` ticks, then SUCCESS; writes how many ticks are left and the sim time it ended."""
+
+    INPUT_PORTS = {"ticks": PortInformation(int, required=True)}
+    OUTPUT_PORTS = {"left": PortInformation(int, required=False), "ended_at": PortInformation(float, required=False)}
+
+    def __init__(self, name: str = "Countdown", **kwargs: Any) -> None:
+        super().__init__(name=name, **kwargs)
+        self.left = 0
+        self.clock = None
+
+    def setup(self, context: LeafContext) -> None:
+        self.clock = context.need("clock")
+
+    def initialise(self) -> None:
+        self.left = self.get_input("ticks")
+
+    def update(self) -> Status:
+        self.left -= 1
+        self._set_output("left", self.left)
+        if self.left > 0:
+            return Status.RUNNING
+        self._set_output("ended_at", self.clock.now)
+        return Status.SUCCESS
+
+
+def test_a_users_leaf_with_inputs_and_outputs(bt_leaf):
+    h = bt_leaf(Countdown, inputs={"ticks": 3})
+    assert [h.tick() for _ in range(3)] == [Status.RUNNING, Status.RUNNING, Status.SUCCESS]
+    assert h.output("left") == 0 and h.output("ended_at") == pytest.approx(0.1)
+    assert h.statuses == [Status.RUNNING, Status.RUNNING, Status.SUCCESS]
+    h.input("ticks", 1)  # a new literal for the next start
+    assert h.tick() is Status.SUCCESS and h.output("ended_at") == pytest.approx(0.15)
+
+
+def test_inputs_from_the_blackboard_and_halting(bt_leaf):
+    h = bt_leaf(Countdown, inputs={"ticks": "{budget}"}, blackboard={"budget": 5})
+    assert h.tick(2) is Status.RUNNING and h["left"] == 3
+    h.halt()
+    assert h.leaf().status is Status.INVALID
+    h["budget"] = 2
+    assert h.run() is Status.SUCCESS and h["left"] == 0 and len(h.statuses) == 4
+
+
+def test_a_tree_of_text_with_the_users_leaf(bt_tree):
+    h = bt_tree("""
+        Sequence:
+          memory: true
+          children:
+            - Countdown: {ticks: 2, left: "{a_left}"}
+            - Wait: {duration: 0.5}
+            - Countdown: {name: second, ticks: 1, ended_at: "{/shared/done_at}"}
+        """, leaves=[Countdown])
+    assert h.run() is Status.SUCCESS
+    assert h["a_left"] == 0 and h["/shared/done_at"] == pytest.approx(h.ticked_at) == pytest.approx(0.55)
+    assert h.node("Sequence/second").status is Status.SUCCESS
+    assert h.output("ended_at", path="Sequence/second") == pytest.approx(0.55)
+
+
+def test_a_tree_file_in_xml(tmp_path):
+    path = tmp_path / "t.xml"
+    path.write_text('<root BTCPP_format="4"><BehaviorTree ID="t"><Sequence memory="true">'
+                    '<SetBlackboard value="3" key="{n}"/><CheckBlackboard value="{n}" expected="3"/>'
+                    '</Sequence></BehaviorTree></root>')
+    with TreeHarness(str(path)) as h:
+        assert h.tick() is Status.SUCCESS and h["n"] == 3
+
+
+def test_an_invalid_tree_is_a_located_error():
+    with pytest.raises(SpecErrors, match=r"<test>:1:1: error: main/Countdown: port 'ticks' \(int\): expected int"):
+        leaf_harness(Countdown, inputs={"ticks": "many"})
+    with pytest.raises(SpecErrors, match="<tree>:1:1: error: main/Countdwn: unknown node type 'Countdwn'"):
+        TreeHarness("Countdwn: {ticks: 1}", leaves=[Countdown])
+
+
+def test_the_trace_gets_its_summary_on_close(tmp_path):
+    trace = tmp_path / "t.jsonl"
+    h = leaf_harness(Countdown, inputs={"ticks": 2}, trace=str(trace))
+    h.run()
+    result = h.close()
+    assert result.roots == {"main": "SUCCESS"} and h.close() is result
+    assert '"blackboard":{"main":{"ended_at":0.05,"left":0}}' in trace.read_text().splitlines()[-1]
+
+
+def test_a_leaf_in_a_physics_world(bt_leaf):
+    pytest.importorskip("pybullet")
+    ready = {"panda_joint1": 0.0, "panda_joint2": -0.785, "panda_joint3": 0.0, "panda_joint4": -2.356,
+             "panda_joint5": 0.0, "panda_joint6": 1.571, "panda_joint7": 0.785}
+    target = dict(ready, panda_joint1=0.4)
+    h = bt_leaf("MoveJoints", inputs={"positions": target, "tolerance": 0.02},
+                world={"scene": "empty", "physics_hz": 240, "tick_hz": 20}, robot={"model": "panda"})
+    assert h.tick() is Status.RUNNING
+    assert h.run(max_ticks=200) is Status.SUCCESS
+    robot = h.runner.world.robots["main"]
+    assert robot.joint_positions(["panda_joint1"])[0] == pytest.approx(0.4, abs=0.02)
+    assert h.output("error") <= 0.02
+    steps = h.runner.world.step_count
+    h.advance(0.5)  # physics steps without a tick
+    assert h.runner.world.step_count == steps + 120
+
+
+def _doc_blocks() -> list[str]:
+    text = (ROOT / "docs" / "testing.md").read_text(encoding="utf-8")
+    return re.findall(r"```python\n(.*?)```", text, re.S)
+
+
+def test_the_docs_example_is_a_passing_test_file(tmp_path):
+    """docs/testing.md's code blocks, written as a test module and run by pytest with the plugin's fixtures."""
+    blocks = _doc_blocks()
+    assert blocks, "docs/testing.md has no python block"
+    module = tmp_path / "test_doc_example.py"
+    module.write_text("\n\n".join(blocks))
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(module)],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
+    collected = re.search(r"(\d+) passed", done.stdout)
+    assert collected and int(collected.group(1)) >= 3, done.stdout
