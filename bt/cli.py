@@ -1,4 +1,4 @@
-"""The ``bt`` command: validate, run, show, leaves, schema, trace.
+"""The ``bt`` command: validate, run, show, leaves, schema, new, trace.
 
 Exit codes: 0 every root succeeded (and the scene's criteria hold), 1 a root failed or time ran out,
 2 invalid input (errors printed as ``file:line:col: error: path: message``), 130/143 interrupted.
@@ -200,7 +200,7 @@ def _palette_xml(registry: Registry) -> str:
     return "\n".join(lines)
 
 
-# -- schema -------------------------------------------------------------------------------------------------
+# -- schema and new -------------------------------------------------------------------------------------------
 def cmd_schema(args: argparse.Namespace) -> int:
     from bt.schema import json_schema, xsd
 
@@ -215,6 +215,18 @@ def cmd_schema(args: argparse.Namespace) -> int:
         print(f"wrote {args.output}")
     else:
         sys.stdout.write(text)
+    return 0
+
+
+def cmd_new(args: argparse.Namespace) -> int:
+    from bt.scaffold import ScaffoldError, create_leaf_package
+
+    try:
+        written = create_leaf_package(args.name, args.dir, leaf=args.leaf, registry=_registry(args))
+    except ScaffoldError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    print(f"created {written.root} ({len(written.files)} files); next: pip install -e {written.root}")
     return 0
 
 
@@ -596,6 +608,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", "-o", metavar="FILE", help="write to FILE instead of stdout")
     plugin_arg(p)
     p.set_defaults(func=cmd_schema)
+
+    p = sub.add_parser("new", help="scaffold a project part")
+    new_sub = p.add_subparsers(dest="what", required=True)
+    q = new_sub.add_parser("leaf-package", help="a pip-installable leaf package with one leaf, a test, a tree "
+                           "and a scenario")
+    q.add_argument("name", help="distribution name, e.g. my-leaves (the module is my_leaves)")
+    q.add_argument("--dir", default=".", help="create the package directory NAME under DIR (default .)")
+    q.add_argument("--leaf", default=None, metavar="TAG", help="the leaf's tag and class name, CamelCase (default Countdown)")
+    plugin_arg(q)
+    q.set_defaults(func=cmd_new)
 
     p = sub.add_parser("trace", help="print a trace's per-agent timeline")
     p.add_argument("file")
