@@ -89,7 +89,7 @@ def test_the_scaffold_installs_its_test_passes_and_bt_runs_its_scenario(tmp_path
 
     tests = _run([python, "-m", "pytest", "-q", "-p", "no:cacheprovider"], package)
     assert tests.returncode == 0, tests.stdout + tests.stderr
-    assert "3 passed" in tests.stdout
+    assert "4 passed" in tests.stdout
 
     run = _run([python, "-m", "bt", "run", "trees/countdown_scenario.yaml"], package)
     assert run.returncode == 0, run.stdout + run.stderr
