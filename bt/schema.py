@@ -30,7 +30,7 @@ import numpy as np
 
 from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, ParallelPolicy, Param, Reference
 from bt.registry import LeafInfo, Registry
-from bt.spec import _KEY_RE, _NAME_RE, RESERVED_NAMESPACES, WorldSpec
+from bt.spec import _KEY_RE, _NAME_RE, RESERVED_NAMESPACES, TREE_SUFFIXES, WorldSpec
 from bt.types import type_name
 
 JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
@@ -42,6 +42,7 @@ REFERENCE_PATTERN = r"^\{\s*" + _KEY_RE.pattern[1:-1] + r"\s*\}$"
 _NO_BRACES = r"^[^{}]*$"  # a string literal: the loader reads any '{' or '}' as a (malformed) reference
 _NODE_NAME = r"^[^/#]+$"
 _FLOAT_MAX = 1.7976931348623157e308
+_TREE_FILE = "(" + "|".join(re.escape(suffix) for suffix in TREE_SUFFIXES) + ")$"  # a tree file, not a bare tag
 
 SCENARIO_KEYS = {
     "name": "scenario name shown in traces (default: the file name)",
@@ -51,7 +52,7 @@ SCENARIO_KEYS = {
     "shared": "initial values of the shared namespace (`/shared/<key>`)",
 }
 AGENT_KEYS = {
-    "tree": "a tree file (a path ending in .yaml/.yml, relative to the scenario) or an inline tree",
+    "tree": f"a tree file (a path ending in {'/'.join(TREE_SUFFIXES)}, relative to the scenario) or an inline tree",
     "robot": "physics worlds only: {model: NAME, base: [x, y, z, yaw_deg], ...model options}",
     "blackboard": "initial values of the agent's namespace (`/<agent>/<key>`)",
 }
@@ -421,7 +422,7 @@ def _robot_def() -> dict[str, Any]:
 
 
 def _blackboard_def(what: str) -> dict[str, Any]:
-    return {"type": ["object", "null"], "description": what,
+    return {"type": "object", "description": what,
             "propertyNames": {"pattern": _KEY_RE.pattern.replace("^/?", "^", 1)}}
 
 
@@ -430,7 +431,7 @@ def _scenario_def() -> dict[str, Any]:
         "type": "object",
         "properties": {
             "tree": {"description": AGENT_KEYS["tree"],
-                     "anyOf": [{"type": "string", "pattern": r"\.ya?ml$"}, {"$ref": "#/$defs/treeFile"}]},
+                     "anyOf": [{"type": "string", "pattern": _TREE_FILE}, {"$ref": "#/$defs/treeFile"}]},
             "robot": {"$ref": "#/$defs/robot"},
             "blackboard": {"$ref": "#/$defs/blackboard"},
         },

@@ -171,6 +171,8 @@ def test_world_options_per_scene_and_robot_fields_per_model():
                 "agents": {"left": {"tree": "t.yaml", "robot": {"model": "nao", "base": [0, 0, 0, 90],
                                                                   "posture": "crouch"}}}}
     assert _errors(validator, scenario) == []
+    xml_tree = {**scenario, "agents": {"left": {**scenario["agents"]["left"], "tree": "trees/left.xml"}}}
+    assert _errors(validator, xml_tree) == []  # a BT.CPP XML tree file (bt.xmlsrc)
     wrong_scene = {**scenario, "world": {"scene": "pick_and_place", "options": {"solver_iterations": 50}}}
     assert any("solver_iterations" in e for e in _errors(validator, wrong_scene))
     robot = scenario["agents"]["left"]["robot"]
