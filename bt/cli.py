@@ -242,14 +242,32 @@ def cmd_trace(args: argparse.Namespace) -> int:
     except TraceFormatError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    if args.btlog:
+        return _write_btlog(records, args.btlog)
     print(format_timeline(records))
+    return 0
+
+
+def _write_btlog(records: list[dict[str, Any]], output: str) -> int:
+    from bt.view import build_model, load_node_specs, spec_details
+    from bt.view.btlog import btlog_bytes
+
+    if not output.endswith(".btlog"):
+        print(f"{output}: error: Groot2 reads FileLogger2 logs only from files named *.btlog", file=sys.stderr)
+        return EXIT_INVALID
+    header = records[0]
+    specs = load_node_specs(header.get("file"), header.get("agents", []))
+    data = btlog_bytes(build_model(records, spec_details(specs)), specs)
+    with open(output, "wb") as handle:
+        handle.write(data)
+    print(f"wrote {output} ({len(data)} bytes)")
     return 0
 
 
 # -- view -----------------------------------------------------------------------------------------------------
 def cmd_view(args: argparse.Namespace) -> int:
     from bt.trace import TraceFormatError, read_trace
-    from bt.view import build_model, render_page, spec_details, video_source
+    from bt.view import build_model, load_node_specs, render_page, spec_details, video_source
     from bt.view.video import VideoError
 
     try:
@@ -268,7 +286,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             print(str(exc), file=sys.stderr)
             return EXIT_INVALID
     header = records[0]
-    model = build_model(records, spec_details(header.get("file"), header.get("agents", [])))
+    model = build_model(records, spec_details(load_node_specs(header.get("file"), header.get("agents", []))))
     page = render_page(model, video)
     output = args.output or os.path.splitext(os.path.basename(args.file))[0] + ".html"
     with open(output, "w", encoding="utf-8") as handle:
@@ -619,8 +637,10 @@ def build_parser() -> argparse.ArgumentParser:
     plugin_arg(q)
     q.set_defaults(func=cmd_new)
 
-    p = sub.add_parser("trace", help="print a trace's per-agent timeline")
+    p = sub.add_parser("trace", help="print a trace's per-agent timeline, or export it for Groot2")
     p.add_argument("file")
+    p.add_argument("--btlog", metavar="OUT.btlog",
+                   help="write the run as a Groot2 replay log (BT.CPP 4 FileLogger2 format) instead")
     p.set_defaults(func=cmd_trace)
 
     p = sub.add_parser("view", help="a trace as one self-contained HTML page (trees, timeline, video)")

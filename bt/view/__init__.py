@@ -6,10 +6,10 @@ import json
 from importlib import resources
 from typing import Any
 
-from bt.view.model import build_model, spec_details, state_at
+from bt.view.model import build_model, load_node_specs, spec_details, state_at
 from bt.view.video import video_source
 
-__all__ = ["build_model", "render_page", "spec_details", "state_at", "video_source"]
+__all__ = ["build_model", "load_node_specs", "render_page", "spec_details", "state_at", "video_source"]
 
 
 def _static(name: str) -> str:

@@ -44,12 +44,12 @@ def _guess_tag(label: str, kind: str) -> str:
     return label if kind != "leaf" else ""
 
 
-def spec_details(file: str | None, agents: Iterable[str]) -> dict[str, dict[str, Any]]:
-    """Node path -> {tag, barrier} from the scenario file the trace names, when it still loads.
+def load_node_specs(file: str | None, agents: Iterable[str]) -> dict[str, Any]:
+    """Node path -> :class:`bt.spec.NodeSpec` from the scenario file the trace names, when it still loads.
 
-    The trace header has the paths and kinds only; tags (``Sequence`` behind a node named ``carry``) and
-    barrier names come from the tree files. A file that no longer loads, or whose paths differ from the
-    trace's, gives nothing and a note on stderr.
+    The trace header has the paths and kinds only; tags (``Sequence`` behind a node named ``carry``), barrier
+    names and port bindings come from the tree files. A file that no longer loads gives nothing and a note on
+    stderr; nodes whose paths the trace does not list are left out.
     """
     if not file:
         return {}
@@ -63,16 +63,18 @@ def spec_details(file: str | None, agents: Iterable[str]) -> dict[str, dict[str,
               file=sys.stderr)
         return {}
     specs = list(loaded.agents.values()) if isinstance(loaded, Scenario) else loaded
-    details: dict[str, dict[str, Any]] = {}
     wanted = set(agents)
-    for agent in specs:
-        if agent.name not in wanted:
-            continue
-        for node in agent.root.walk():
-            entry: dict[str, Any] = {"tag": node.tag}
-            if node.tag == "Sync":
-                entry["barrier"] = str(node.params.get("barrier"))
-            details[node.path] = entry
+    return {node.path: node for agent in specs if agent.name in wanted for node in agent.root.walk()}
+
+
+def spec_details(specs: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Node path -> {tag, barrier} of :func:`load_node_specs`'s nodes."""
+    details: dict[str, dict[str, Any]] = {}
+    for path, node in specs.items():
+        entry: dict[str, Any] = {"tag": node.tag}
+        if node.tag == "Sync":
+            entry["barrier"] = str(node.params.get("barrier"))
+        details[path] = entry
     return details
 
 

@@ -13,7 +13,12 @@ class VideoError(ValueError):
     """The video cannot be read or re-encoded (names the file)."""
 
 
-def video_source(path: str) -> dict[str, Any]:
+#: VP8 bit rate asked of the encoder. It overshoots low targets (it gave ~760 kbit/s for this one), and the
+#: basket demo's page (34 s at 480x360) came to 4.4 MB with it; 250 kbit/s gave 4.9 MB, the default 9.9 MB.
+BITRATE = 150_000
+
+
+def video_source(path: str, bitrate: int = BITRATE) -> dict[str, Any]:
     """``{"src": data URI, "fps", "frames", "bytes"}`` for the page; a ``.webm`` is embedded as it is.
 
     Raises:
@@ -43,7 +48,8 @@ def video_source(path: str) -> dict[str, Any]:
                     break
                 if writer is None:
                     height, width = frame.shape[:2]
-                    writer = cv2.VideoWriter(out_path, cv2.VideoWriter_fourcc(*"VP80"), fps, (width, height))
+                    writer = cv2.VideoWriter(out_path, cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"VP80"), fps,
+                                             (width, height), [cv2.VIDEOWRITER_PROP_BITRATE, int(bitrate)])
                     if not writer.isOpened():
                         raise VideoError(f"{path}: error: this OpenCV cannot write VP8 WebM")
                 writer.write(frame)
