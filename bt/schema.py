@@ -297,6 +297,7 @@ def _hover(summary: str, kind: str) -> dict[str, str]:
 def _node_defs(registry: Registry) -> dict[str, Any]:
     tags: dict[str, Any] = {}
     bare: list[str] = []
+    bare_docs: list[str] = []
     for tag, control in CONTROL.items():
         alias = f", alias of {control.canonical}" if control.canonical else ""
         tags[tag] = {"title": tag, **_control_body(control), **_hover(control.doc, f"{control.kind}{alias}")}
@@ -304,6 +305,7 @@ def _node_defs(registry: Registry) -> dict[str, Any]:
         body = _leaf_body(leaf)
         if "required" not in body:
             bare.append(leaf.tag)
+            bare_docs.append(leaf.summary)
         kind = getattr(leaf.cls, "KIND", "action")
         tags[leaf.tag] = {"title": leaf.tag, **body, **_hover(leaf.summary, f"leaf ({kind}) from {leaf.source}")}
     return {
@@ -311,7 +313,8 @@ def _node_defs(registry: Registry) -> dict[str, Any]:
             "description": "a node: a mapping of one tag to its parameters and ports (or a bare tag)",
             "anyOf": [
                 {"$ref": "#/$defs/nodeMapping"},
-                {"type": "string", "enum": bare, "description": "a leaf without required ports, by tag"},
+                {"type": "string", "enum": bare, "enumDescriptions": bare_docs,
+                 "description": "a leaf without required ports, by tag"},
             ],
         },
         "nodeMapping": {

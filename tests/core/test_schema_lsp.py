@@ -170,3 +170,33 @@ def test_hover_on_a_tag_shows_its_summary(session):
     hover = client.request("textDocument/hover", {"textDocument": {"uri": uri},
                                                  "position": {"line": 6, "character": 8}})
     assert "SUCCESS when `value` compares true with `expected`" in json.dumps(hover)
+
+
+SCENARIO = """# yaml-language-server: $schema=bt.schema.json
+world:
+  scene: basket_carry
+  options:
+""" + " " * 4 + """
+agents:
+  left:
+    tree: t.yaml
+    robot:
+      model: nao
+""" + " " * 6 + "\n"
+
+
+def test_completion_offers_the_scene_s_options_and_the_robot_model_s_fields(session):
+    client, uri, _ = session
+    uri = uri.replace("tree.yaml", "scenario.yaml")
+    client.notify("textDocument/didOpen", {"textDocument": {"uri": uri, "languageId": "yaml", "version": 1,
+                                                            "text": SCENARIO}})
+
+    def labels(line: int, character: int) -> set[str]:
+        result = client.request("textDocument/completion", {"textDocument": {"uri": uri},
+                                                           "position": {"line": line, "character": character}})
+        return {item["label"] for item in (result["items"] if isinstance(result, dict) else result)}
+
+    from bt.sim import ROBOT_MODELS, SCENES
+
+    assert set(SCENES["basket_carry"].OPTIONS) <= labels(4, 4)
+    assert set(ROBOT_MODELS["nao"].OPTIONS) | {"base"} <= labels(10, 6)
