@@ -643,6 +643,16 @@ _XSD_COMMON = """
 """
 
 
+def _xsd_default(value: Any) -> str | None:
+    """A default as the attribute text :mod:`bt.xmlconv` would write, for scalars (BT.CPP writes ``default=``)."""
+    value = _plain_default(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float, str)):
+        return repr(value) if isinstance(value, float) else str(value)
+    return None
+
+
 def _documentation(parent: ET.Element, text: str) -> None:
     if text:
         _xs(_xs(parent, "annotation"), "documentation").text = text
@@ -662,20 +672,23 @@ def xsd(registry: Registry) -> str:
     choice = _xs(group, "choice")
     node_types: list[ET.Element] = []
 
-    def attribute(parent: ET.Element, name: str, tp: Any, required: bool, doc: str) -> None:
+    def attribute(parent: ET.Element, name: str, tp: Any, required: bool, default: Any, doc: str) -> None:
         attr = _xs(parent, "attribute", name=name, type=_xsd_simple_type(tp, named))
         if required:
             attr.set("use", "required")
+        elif _xsd_default(default) is not None:
+            attr.set("default", _xsd_default(default))
         _documentation(attr, doc)
 
-    tags: list[tuple[str, str, str, list[tuple[str, Any, bool, str]]]] = []
+    tags: list[tuple[str, str, str, list[tuple[str, Any, bool, Any, str]]]] = []
     for tag, control in CONTROL.items():
         params = [] if control.kind == "subtree" else [
-            (name, p.type, p.required, p.doc) for name, p in control.params.items()]
+            (name, p.type, p.required, None if p.required else p.default, p.doc) for name, p in control.params.items()]
         tags.append((tag, control.kind, control.doc, params))
     for leaf in registry.leaves():
         ports = [(p.name, leaf.inputs[p.name].data_type if p.direction == "input" else Reference,
-                  p.required and p.direction != "output", p.description) for p in leaf.ports()]
+                  p.required and p.direction != "output", p.default if p.direction == "input" else None,
+                  p.description) for p in leaf.ports()]
         tags.append((leaf.tag, "leaf", leaf.summary, ports))
     for tag, kind, doc, attrs in tags:
         _xs(choice, "element", name=tag, type=f"{tag}Type")
@@ -685,8 +698,8 @@ def xsd(registry: Registry) -> str:
             _xs(complex_type, "group", ref="oneNodeGroup", minOccurs="1", maxOccurs="unbounded")
         elif kind == "decorator":
             _xs(complex_type, "group", ref="oneNodeGroup", minOccurs="1", maxOccurs="1")
-        for name, tp, required, text in attrs:
-            attribute(complex_type, name, tp, required, text)
+        for name, tp, required, default, text in attrs:
+            attribute(complex_type, name, tp, required, default, text)
         _xs(complex_type, "attributeGroup", ref="commonAttributeGroup")
         if kind == "subtree":
             _xs(complex_type, "attribute", name="ID", type="xs:string", use="required")

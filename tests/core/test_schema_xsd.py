@@ -89,3 +89,12 @@ def test_faults_in_the_xml_are_refused(schema, node, fault):
         assert errors == []
     else:
         assert errors and fault in errors[0], errors
+
+
+def test_ports_carry_their_types_defaults_and_descriptions():
+    text = xsd(default_registry([str(PLUGIN)]))
+    assert '<xs:attribute name="height" type="doubleOrBlackboardType" use="required">' in text
+    assert '<xs:attribute name="speed" type="doubleOrBlackboardType" default="0.1">' in text
+    assert '<xs:attribute name="holding" type="blackboardType">' in text  # an output port
+    assert '<xs:enumeration value="pinch" />' in text
+    assert "<xs:documentation>m/s</xs:documentation>" in text
