@@ -153,8 +153,8 @@ def _input_schema(tp: Any) -> dict[str, Any]:
     literal = literal_schema(tp)
     if literal is None:
         return {"$ref": "#/$defs/reference"}
-    if literal == {}:
-        return {}
+    if literal == {}:  # any literal, but a string with '{' or '}' is read as a reference and must be one
+        literal = {"anyOf": [{"not": {"type": "string"}}, {"type": "string", "pattern": _NO_BRACES}]}
     return {"anyOf": [{"$ref": "#/$defs/reference"}, literal]}
 
 

@@ -202,6 +202,13 @@ def test_cli_writes_the_schema_and_the_xsd(tmp_path, capsys):
     assert text.startswith("<?xml") and 'name="HeftType"' in text
 
 
+def test_a_port_of_any_type_takes_any_literal_but_a_broken_reference(validator):
+    for value in (1, "text", [1, "a"], {"k": "{not a ref inside}"}, None, "{/shared/x}"):
+        assert _errors(validator, {"SetBlackboard": {"value": value, "key": "{k}"}}) == [], value
+    for value in ("{a", "{a}{b}", "x}"):
+        assert _errors(validator, {"SetBlackboard": {"value": value, "key": "{k}"}}), value
+
+
 def test_an_inout_port_takes_only_a_reference():
     schema = json_schema(default_registry([str(ROOT / "tests" / "core" / "plugin_leaves.py")]))
     count = schema["$defs"]["nodeMapping"]["properties"]["Tally"]["properties"]["count"]
