@@ -400,8 +400,8 @@ def _summary(obj: Any) -> str:
 def _robot_def() -> dict[str, Any]:
     from bt.sim import ROBOT_MODELS
 
-    base = _documented({"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4},
-                       ROBOT_BASE_DOC, "tuple[float, float, float, float]")
+    base_type = tuple[float, float, float, float]  # what bt.spec converts robot.base to
+    base = _documented(literal_schema(base_type) or {}, ROBOT_BASE_DOC, type_name(base_type))
     rules = []
     for model in sorted(ROBOT_MODELS):
         declared = ROBOT_MODELS[model].OPTIONS
