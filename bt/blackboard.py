@@ -1,16 +1,20 @@
 """Each agent's blackboard as plain JSON values, keyed as its tree names the keys (the trace summary's view).
 
 An agent's keys are those under its namespace ``/<agent>/`` named relative to it (``grasp_pose``, a SubTree's
-``approach/target``), plus the absolute keys its tree's ports refer to (``/shared/basket``). The literals the
-builder stores for ports (``__const``) are not keys a tree names and are left out. Values are converted to
-what JSON holds (numpy arrays and scalars, enums by value, tuples as lists); a value JSON cannot hold (an
-object, a NaN) is left out rather than written as something else.
+``approach/target``), plus the absolute keys its tree's ports refer to (``/shared/basket``). Keys no tree
+names are left out: the literals the builder stores for ports (``__const``) and py_trees' default storage of
+unbound output ports (``Walk_<uuid>/error``). Values are converted to what JSON holds (numpy arrays and
+scalars, enums by value, tuples as lists); a value JSON cannot hold (an object, a NaN) is left out rather
+than written as something else, and so is a value larger than :data:`MAX_VALUE_CHARS` of JSON (a point
+cloud), which :func:`agent_blackboards` reports as omitted instead.
 """
 
 from __future__ import annotations
 
 import enum
+import json
 import math
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -20,6 +24,9 @@ import py_trees
 from bt.spec import AgentSpec, Ref
 
 _MISSING = object()
+MAX_VALUE_CHARS = 20_000
+"""The largest JSON text of one value the summary holds (a 20 000-character list is ~1 000 numbers)."""
+_UNBOUND_PORT = re.compile(r"(^|/)[A-Za-z0-9_]+_[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}/")
 
 
 def json_value(value: Any) -> Any:
@@ -57,21 +64,28 @@ def referenced_keys(agent: AgentSpec) -> set[str]:
     return keys
 
 
-def agent_blackboards(agents: Iterable[AgentSpec]) -> dict[str, dict[str, Any]]:
-    """Per agent, its keys (as its tree names them) and their current JSON values, sorted by key."""
+def agent_blackboards(agents: Iterable[AgentSpec]) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, str]]]:
+    """Per agent, its keys (as its tree names them) and their JSON values, sorted by key; and per agent the keys
+    left out for their size (key -> why), for the agents that have any."""
     storage = py_trees.blackboard.Blackboard.storage
-    result: dict[str, dict[str, Any]] = {}
+    values: dict[str, dict[str, Any]] = {}
+    omitted: dict[str, dict[str, str]] = {}
     for agent in agents:
         prefix = f"/{agent.name}/"
         named: dict[str, Any] = {}
-        for key in sorted(set(k for k in storage if k.startswith(prefix)) | referenced_keys(agent)):
+        for key in sorted({k for k in storage if k.startswith(prefix)} | referenced_keys(agent)):
             if key not in storage:
                 continue
             relative = key[len(prefix):] if key.startswith(prefix) else key
-            if relative.startswith("__const/") or "/__const/" in relative:
+            if relative.startswith("__const/") or "/__const/" in relative or _UNBOUND_PORT.search(relative):
                 continue
             value = json_value(storage[key])
-            if value is not _MISSING:
-                named[relative] = value
-        result[agent.name] = named
-    return result
+            if value is _MISSING:
+                continue
+            size = len(json.dumps(value))
+            if size > MAX_VALUE_CHARS:
+                omitted.setdefault(agent.name, {})[relative] = f"{size} characters of JSON"
+                continue
+            named[relative] = value
+        values[agent.name] = named
+    return values, omitted

@@ -345,12 +345,14 @@ class Runner:
         return RunResult(code, reason, roots, self.tick_count, self.now, wall, criteria, success, failed)
 
     def _summary(self, result: RunResult) -> dict[str, Any]:
+        blackboard, omitted = agent_blackboards(self.scenario.agents.values())
         return {
             "type": "summary",
             "ticks": result.ticks,
             "sim_time": round(result.sim_time, 9),
             "roots": result.roots,
-            "blackboard": agent_blackboards(self.scenario.agents.values()),
+            "blackboard": blackboard,
+            **({"blackboard_omitted": omitted} if omitted else {}),
             "exit_reason": result.exit_reason,
             "exit_code": result.exit_code,
             "criteria": result.criteria,

@@ -121,6 +121,9 @@ def parse_xml(data: bytes, file: str) -> Element:
     except _Refused as exc:
         where = exc.loc or Location(file, parser.CurrentLineNumber, parser.CurrentColumnNumber + 1)
         raise SpecErrors([SpecError(where, str(exc), hint=exc.hint)]) from None
+    except LookupError as exc:  # the XML declaration names an encoding Python does not know
+        raise SpecErrors([SpecError(Location(file, 1, 1), f"XML declaration: {exc}",
+                                    hint="tree files are UTF-8: encoding=\"UTF-8\"")]) from None
     except RecursionError:
         raise SpecErrors([SpecError(Location(file), "the document nests too deeply")]) from None
     return found[0]

@@ -157,6 +157,8 @@ XML_CASES = {
         """,
         "t.xml:1:45: error: main/Inverter: a decorator ('Inverter') takes exactly one child, got 0", ""),
     "empty_document": ("", "t.xml:1:1: error: XML syntax error: no element found", ""),
+    "unknown_encoding": ('<?xml version="1.0" encoding="utf-9"?><root/>', "t.xml:1:1: error: XML declaration: unknown "
+                         "encoding", "UTF-8"),
 }
 
 

@@ -7,6 +7,7 @@ import json
 import math
 
 import numpy as np
+import py_trees
 import pytest
 
 from bt.blackboard import json_value
@@ -157,3 +158,23 @@ def test_json_value_converts_numpy_and_enums_and_drops_what_json_cannot_hold():
     assert json_value((1, 2)) == [1, 2] and json_value(StatusName.SUCCESS) == "success"
     assert json_value(math.nan) is missing and json_value([1, object()]) is missing
     assert json_value({1: "a"}) is missing
+
+
+def test_summary_leaves_out_unnamed_keys_and_reports_values_too_large(write, tmp_path):
+    path = write({"s.yaml": """
+        world: none
+        agents:
+          a:
+            tree: {Sequence: {memory: true, children: [{CheckBlackboard: {value: "{cloud}", expected: 1, operator: ne}}]}}
+            blackboard: {small: [1, 2]}
+        """})
+    scenario = Loader(default_registry(), check_world=False).load_scenario(str(path))
+    trace = tmp_path / "t.jsonl"
+    runner = Runner(scenario, trace_path=str(trace))
+    runner.setup()
+    py_trees.blackboard.Blackboard.set("/a/cloud", [[0.1, 0.2, 0.3]] * 2000)
+    py_trees.blackboard.Blackboard.set("/a/Walk_7a476923-1bba-4b58-827a-a2c46983d7c8/error", 0.5)
+    runner.run()
+    summary = summary_of(trace)
+    assert summary["blackboard"] == {"a": {"small": [1, 2]}}
+    assert summary["blackboard_omitted"] == {"a": {"cloud": "34000 characters of JSON"}}
