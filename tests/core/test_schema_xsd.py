@@ -47,6 +47,7 @@ def test_the_xml_of_every_tree_file_validates(schema, tmp_path, capsys):
             continue
         errors = [str(e).splitlines()[0] for e in schema.iter_errors(str(out))]
         assert errors == [], f"{path}: {errors}"
+        assert main(["validate", str(out)]) == 0, capsys.readouterr().err  # and bt reads it back
         converted.append(path.name)
     capsys.readouterr()
     assert {"hooker.yaml", "party.yaml", "reach.yaml", "carry.yaml", "common.yaml"} <= set(converted), refused
@@ -67,6 +68,7 @@ _TREE = """<root BTCPP_format="4" main_tree_to_execute="main">
       <SubTree ID="other" name="other" target="{{goal}}"/>
     </Sequence>
   </BehaviorTree>
+  <BehaviorTree ID="other"><Wait duration="{{target}}"/></BehaviorTree>
 </root>"""
 
 
@@ -83,12 +85,18 @@ _TREE = """<root BTCPP_format="4" main_tree_to_execute="main">
     ('<Inverter><Heft height="1"/><Heft height="2"/></Inverter>', "Heft"),  # a decorator takes one child
     ('<Wiat duration="1"/>', "Wiat"),  # an unknown tag
 ])
-def test_faults_in_the_xml_are_refused(schema, node, fault):
-    errors = [str(e) for e in schema.iter_errors(_TREE.format(node=node))]
+def test_faults_in_the_xml_are_refused(schema, node, fault, tmp_path, capsys):
+    document = _TREE.format(node=node)
+    errors = [str(e) for e in schema.iter_errors(document)]
     if fault is None:
         assert errors == []
     else:
         assert errors and fault in errors[0], errors
+    # The XSD and bt's XML reader (bt.xmlsrc) agree: what one refuses, the other does.
+    path = tmp_path / "tree.xml"
+    path.write_text(document, encoding="utf-8")
+    assert main(["validate", "--plugin", str(PLUGIN), str(path)]) == (0 if fault is None else 2)
+    capsys.readouterr()
 
 
 def test_ports_carry_their_types_defaults_and_descriptions():
