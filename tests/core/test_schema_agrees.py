@@ -1,9 +1,10 @@
-"""The schema never refuses a node the loader accepts: random nodes of every registered tag, both ways.
+"""The schema never refuses what the loader accepts: random nodes of every registered tag, random worlds and robots.
 
 Hypothesis draws a tag (a leaf or a control node), a random subset of its ports or parameters (the required
 ones always) and for each a value of the declared type, or a ``{key}`` reference. The node is written as a
 YAML tree file and loaded by :class:`bt.spec.Loader`; whenever the loader accepts it, the JSON Schema must too.
-Leaves added by other packages are drawn as they appear in the registry.
+Leaves added by other packages are drawn as they appear in the registry. Scenarios are drawn the same way
+from the scenes' and robot models' declared options (``bt.sim``), loaded with the world checks on.
 """
 
 from __future__ import annotations
@@ -120,23 +121,79 @@ def nodes(draw) -> dict[str, Any]:
     return {tag: body or None}
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(nodes())
-def test_whatever_the_loader_accepts_the_schema_accepts(node):
+def _option(option: Any) -> st.SearchStrategy:
+    """A value of a scene or robot option (bt.sim.options.OptionSpec: ``list`` is a list of numbers)."""
+    if getattr(option, "choices", None):
+        return st.sampled_from(list(option.choices))
+    accepted = option.type if isinstance(option.type, tuple) else (option.type,)
+    return st.one_of(*[st.lists(_FLOAT, max_size=4) if tp is list else literal(tp) for tp in accepted])
+
+
+@st.composite
+def scenarios(draw) -> dict[str, Any]:
+    """A scenario of one or two agents with a random world (scene, fields, options) and robots."""
+    from bt.sim import ROBOT_MODELS, SCENES
+
+    scene = draw(st.sampled_from(["none", *sorted(SCENES)]))
+    world: dict[str, Any] = {"scene": scene, "tick_hz": 20, "physics_hz": draw(st.sampled_from([20, 120, 240]))}
+    if draw(st.booleans()):
+        world["seed"] = draw(st.integers(0, 10**6))
+    if draw(st.booleans()):
+        world["max_sim_time"] = draw(st.floats(0.1, 1e4))
+    if scene != "none":
+        declared = SCENES[scene].OPTIONS
+        chosen = draw(st.lists(st.sampled_from(sorted(declared)), unique=True)) if declared else []
+        if chosen:
+            world["options"] = {name: draw(_option(declared[name])) for name in chosen}
+    agents: dict[str, Any] = {}
+    for name in draw(st.lists(_NAME.filter(lambda n: n != "shared"), min_size=1, max_size=2, unique=True)):
+        agent: dict[str, Any] = {"tree": draw(st.sampled_from(["Succeed", {"Wait": {"duration": 0.1}}]))}
+        if scene != "none" and draw(st.booleans()):
+            model = draw(st.sampled_from(sorted(ROBOT_MODELS)))
+            robot: dict[str, Any] = {"model": model}
+            if draw(st.booleans()):
+                robot["base"] = draw(st.lists(_FLOAT, min_size=4, max_size=4))
+            declared = ROBOT_MODELS[model].OPTIONS
+            for option in draw(st.lists(st.sampled_from(sorted(declared)), unique=True)) if declared else []:
+                robot[option] = draw(_option(declared[option]))
+            agent["robot"] = robot
+        if draw(st.booleans()):
+            agent["blackboard"] = draw(st.dictionaries(_NAME, st.integers(0, 9), max_size=2))
+        agents[name] = agent
+    scenario: dict[str, Any] = {"world": world, "agents": agents}
+    if draw(st.booleans()):
+        scenario["shared"] = draw(st.dictionaries(_NAME, st.integers(0, 9), max_size=2))
+    return scenario
+
+
+def _agrees(document: dict[str, Any], check_world: bool) -> None:
+    """If the loader accepts the document, the schema accepts what the loader read."""
     registry, validator = _setup()
     with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "tree.yaml")
+        path = os.path.join(folder, "file.yaml")
         with open(path, "w", encoding="utf-8") as handle:
-            yaml.safe_dump(node, handle)
+            yaml.safe_dump(document, handle)
         try:
-            Loader(registry, check_world=False).load(path)
+            Loader(registry, check_world=check_world).load(path)
         except SpecErrors:
             event("the loader refuses")
             return
         as_read = load_file(path).plain()  # the values as the loader (and a YAML 1.2 editor) reads them
     event("the loader accepts")
     errors = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}" for e in validator.iter_errors(as_read)]
-    assert errors == [], f"the loader accepts {node} but the schema refuses it"
+    assert errors == [], f"the loader accepts {document} but the schema refuses it"
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(nodes())
+def test_whatever_the_loader_accepts_the_schema_accepts(node):
+    _agrees(node, check_world=False)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenarios())
+def test_whatever_world_and_robots_the_loader_accepts_the_schema_accepts(scenario):
+    _agrees(scenario, check_world=True)
 
 
 def test_the_drawn_nodes_are_mostly_valid():
