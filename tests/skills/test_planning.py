@@ -54,7 +54,7 @@ def test_planners_find_collision_free_paths(wall: PlanningProblem, planner) -> N
             model.lower,
             model.upper,
             rng,
-            time_limit=20.0,
+            time_limit=float("inf"),  # the iteration cap bounds it: a seed fixes the result, whatever the load
             path_resolution=DENSE,
         )
         assert result.success
