@@ -47,6 +47,9 @@ class NullWorld:
     def failed_criteria(self) -> list[str]:
         return []
 
+    def robot_states(self) -> dict[str, Any]:
+        return {}
+
     def capture_frame_if_due(self) -> None:
         """Nothing to record."""
 
@@ -358,6 +361,7 @@ class Runner:
             "criteria": result.criteria,
             "success": result.success,
             "failed_criteria": result.failed_criteria,
+            "robots": self.world.robot_states() if self.world is not None else {},  # final states
             "wall": {"seconds": round(result.wall_time, 3), "realtime_factor": round(result.realtime_factor, 2)},
         }
 

@@ -266,6 +266,10 @@ class Loader:
                 if spec is not None:
                     agents[agent_name] = spec
         self._raise_if_errors()
+        if self.check_world:
+            from bt.sim.robot_spec import check_arm_leaves
+
+            check_arm_leaves(agents, self._err)
         for agent in agents.values():
             check_rearming(agent.root, self._err)
         barriers = check_barriers(agents, self._err)
@@ -384,7 +388,7 @@ class Loader:
         for key in y.value:
             if key not in allowed:
                 self._err(y.key_loc(key), f"unknown agent key '{key}'", name, suggestion(key, allowed))
-        robot = self._robot(name, y.value.get("robot"), world)
+        robot = self._robot(name, y.value.get("robot"), world, scenario_path)
         blackboard = self._blackboard_values(y.value["blackboard"], name) if "blackboard" in y.value else {}
         tree_y = y.value.get("tree")
         if tree_y is None:
@@ -405,7 +409,7 @@ class Loader:
             return None
         return AgentSpec(name, root, robot, blackboard, library.file, name_loc)
 
-    def _robot(self, agent: str, y: Y | None, world: WorldSpec) -> dict[str, Any] | None:
+    def _robot(self, agent: str, y: Y | None, world: WorldSpec, scenario_path: str = "") -> dict[str, Any] | None:
         if y is None:
             return None
         if world.scene == "none":
@@ -415,8 +419,10 @@ class Loader:
             self._err(y.loc, "'robot' must be a mapping with 'model' and 'base'", agent)
             return None
         model_y = y.value.get("model")
+        if model_y is None and "urdf" in y.value:
+            return self._urdf_robot(agent, y, scenario_path)
         if model_y is None:
-            self._err(y.loc, "robot needs a 'model'", agent)
+            self._err(y.loc, "robot needs a 'model' or a 'urdf'", agent)
             return None
         robot: dict[str, Any] = {"model": model_y.value}
         base_y = y.value.get("base")
@@ -438,6 +444,19 @@ class Loader:
         declared = models[model_y.value].OPTIONS
         rest = Y({k: v for k, v in y.value.items() if k not in ("model", "base")}, y.loc, y.key_locs)
         robot.update(self._options(declared, rest, f"robot ({model_y.value})", agent))
+        return robot
+
+    def _urdf_robot(self, agent: str, y: Y, scenario_path: str) -> dict[str, Any] | None:
+        """A robot built from a URDF (see :mod:`bt.sim.robot_spec`), its base checked like a model's."""
+        from bt.sim.robot_spec import check_urdf_robot
+
+        robot = check_urdf_robot(y, agent, os.path.dirname(os.path.abspath(scenario_path)), self._err)
+        base_y = y.value.get("base")
+        if robot is not None and base_y is not None:
+            try:
+                robot["base"] = convert(base_y.plain(), tuple[float, float, float, float])
+            except ConversionError as exc:
+                self._err(base_y.loc, f"robot.base is [x, y, z, yaw_deg]: {exc}", agent)
         return robot
 
     def _blackboard_values(self, y: Y, owner: str) -> dict[str, Any]:

@@ -5,6 +5,7 @@ Several worlds may live in one process: every pybullet call passes this world's 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -126,6 +127,7 @@ class World:
         self._bodies: dict[str, int] = {}
         self._cameras: dict[str, Camera] = {}
         self._recorders: list[Recorder] = []
+        self._closers: list[Callable[[], None]] = []
         self._closed = False
         self._ready = False
         self._egl_plugin = -1
@@ -179,33 +181,54 @@ class World:
 
         Args:
             agent: Agent name (unique in this world).
-            spec: ``{"model": "nao" | "panda", "base": [x, y, z, yaw_deg], **model options}``; without
-                ``base`` the scene's default base for the next robot is used.
+            spec: ``{"model": "nao" | "panda", "base": [x, y, z, yaw_deg], **model options}``, or a URDF
+                robot ``{"urdf": path, "base": ..., "arm": ..., "gripper": ..., "cameras": ...}`` (see
+                :func:`bt.sim.robots.config.robot_config`); without ``base`` the scene's default base for
+                the next robot is used.
 
         Raises:
             ValueError: Duplicate agent, unknown model, bad base or unknown option.
         """
         from bt.sim.robots import ROBOT_MODELS
+        from bt.sim.robots.urdf_robot import UrdfRobot
 
         if not isinstance(agent, str) or not agent:
             raise ValueError(f"agent name must be a non-empty string, got {agent!r}")
         if agent in self.robots:
             raise ValueError(f"agent {agent!r} already has a robot in this world")
-        if not isinstance(spec, dict) or "model" not in spec:
-            raise ValueError(f"robot spec of {agent!r} must be a mapping with 'model', got {spec!r}")
+        if not isinstance(spec, dict) or ("model" not in spec and "urdf" not in spec):
+            raise ValueError(f"robot spec of {agent!r} must be a mapping with 'model' or 'urdf', got {spec!r}")
         spec = dict(spec)
-        model = spec.pop("model")
-        if model not in ROBOT_MODELS:
+        model = spec.pop("model", UrdfRobot.MODEL)
+        if model not in ROBOT_MODELS and model != UrdfRobot.MODEL:
             raise ValueError(
                 f"agent {agent!r}: unknown robot model {model!r}; models: {sorted(ROBOT_MODELS)}"
             )
         base = spec.pop("base", None)
         if base is None:
             base = self.scene.default_base(agent, len(self.robots), model)
-        robot = ROBOT_MODELS[model](self, agent, base, spec)
+        if model == UrdfRobot.MODEL:
+            robot: Robot = UrdfRobot.from_spec(self, agent, base, spec)
+        else:
+            robot = ROBOT_MODELS[model](self, agent, base, spec)
         self.robots[agent] = robot
         self.add_body(agent, robot.body_id)
         return robot
+
+    def robot_states(self) -> dict[str, dict]:
+        """Every robot's base ``[x, y, z, yaw_deg]`` (m, deg) and joint positions by name (rad or m)."""
+        states = {}
+        for agent, robot in self.robots.items():
+            transform = robot.transform_base_to_world()
+            yaw = float(np.degrees(np.arctan2(transform[1, 0], transform[0, 0])))
+            states[agent] = {
+                "base": [*(float(v) for v in transform[:3, 3]), yaw],
+                "joints": {
+                    name: float(q)
+                    for name, q in zip(robot.joint_names, robot.joint_positions(), strict=True)
+                },
+            }
+        return states
 
     def ready(self) -> None:
         """Call once after every robot is added: lets the scene settle and record initial poses."""
@@ -396,10 +419,17 @@ class World:
         recorders, self._recorders = self._recorders, []
         for recorder in recorders:
             recorder.close()
+        closers, self._closers = self._closers, []
+        for closer in closers:
+            closer()
         if self.client >= 0 and p.isConnected(self.client):
             if self._egl_plugin >= 0:
                 p.unloadPlugin(self._egl_plugin, physicsClientId=self.client)
             p.disconnect(self.client)
+
+    def on_close(self, closer: Callable[[], None]) -> None:
+        """Call ``closer`` when the world closes (e.g. to release a planner's shadow client)."""
+        self._closers.append(closer)
 
     def __enter__(self) -> World:
         return self

@@ -16,6 +16,7 @@ import numpy as np
 import pybullet as p
 
 from bt.sim.options import OptionSpec, resolve_options
+from bt.sim.robots.config import ArmConfig
 from bt.sim.robots.joints import POSITION_GAIN_PER_SECOND, JointInfo, Joints, JointStates
 from bt.sim.robots.mobile_base import BasePathMotion, MobileBase
 from bt.sim.robots.pinocchio_bridge import PinocchioBridge
@@ -53,6 +54,8 @@ class Robot(Joints, MobileBase, abc.ABC):
     #: limb name -> list of (link name, offset (m) in that link's frame); skeleton() turns each into (k, 3).
     SKELETON: ClassVar[dict[str, list[tuple[str, tuple[float, float, float]]]]] = {}
     FIXED_BASE: ClassVar[bool] = True
+    #: The robot's arm (joints and end-effector link), or None: arm leaves need one.
+    arm: ArmConfig | None = None
 
     def __init__(self, world: World, name: str, base: list[float] | tuple[float, ...], options: dict) -> None:
         """Load the robot into ``world``.

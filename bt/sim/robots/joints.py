@@ -134,7 +134,7 @@ class Joints:
         """Return positions, velocities and applied efforts of ``names`` (default: all joints, in order)."""
         selected = self.joint_names if names is None else names
         indices = [self.joint(n).index for n in selected]
-        states = p.getJointStates(self.body_id, indices, physicsClientId=self._client)
+        states = p.getJointStates(self.body_id, indices, physicsClientId=self._client) if indices else []
         return JointStates(
             positions=np.array([s[0] for s in states]),
             velocities=np.array([s[1] for s in states]),

@@ -15,9 +15,9 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
-from bt.sim.camera import scene_camera
-from bt.sim.options import OptionSpec
-from bt.sim.robots.base import Robot
+from bt.sim.options import OptionSpec, resolve_options
+from bt.sim.robots.config import ArmConfig, CameraConfig, GripperConfig, RobotConfig
+from bt.sim.robots.urdf_robot import UrdfRobot
 
 ARM_JOINTS = [f"panda_joint{i}" for i in range(1, 8)]
 FINGER_JOINTS = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -32,8 +32,8 @@ CAMERA_VIEWS = {
 }
 
 
-class Panda(Robot):
-    """The Panda arm (fixed base) with a two-finger gripper.
+class Panda(UrdfRobot):
+    """The Panda arm (fixed base) with a two-finger gripper: a URDF robot configuration plus its finger coupling.
 
     The end-effector frame is the link ``panda_grasptarget`` (between the fingertips). Cameras: a fixed
     front view ``scene`` and a ``side`` view (``CAMERA_VIEWS``, placed relative to the base).
@@ -42,6 +42,7 @@ class Panda(Robot):
     MODEL: ClassVar[str] = "panda"
     FIXED_BASE: ClassVar[bool] = True
     END_EFFECTOR: ClassVar[str] = "panda_grasptarget"
+    arm = ArmConfig(tuple(ARM_JOINTS), "panda_grasptarget")
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "gripper_force": OptionSpec(
             float,
@@ -62,38 +63,34 @@ class Panda(Robot):
     }
 
     def __init__(self, world, name, base, options) -> None:
-        super().__init__(world, name, base, options)
-        home = self.options["home"]
+        resolved = resolve_options(self.OPTIONS, options, f"robot model {self.MODEL!r}")
+        home = resolved["home"]
         if len(home) != 7:
             raise ValueError(f"robot {name!r}: option 'home' needs 7 joint positions, got {len(home)}")
-        if not (0 < self.options["gripper_force"] <= FRANKA_CONTINUOUS_GRASP_FORCE):
+        if not (0 < resolved["gripper_force"] <= FRANKA_CONTINUOUS_GRASP_FORCE):
             raise ValueError(
                 f"robot {name!r}: gripper_force must be in (0, {FRANKA_CONTINUOUS_GRASP_FORCE:g}] N "
-                f"(the Franka Hand's continuous force), got {self.options['gripper_force']}"
+                f"(the Franka Hand's continuous force), got {resolved['gripper_force']}"
             )
-        if self.options["finger_coupling_force"] <= 0:
+        if resolved["finger_coupling_force"] <= 0:
             raise ValueError(f"robot {name!r}: finger_coupling_force must be > 0 N")
+        size = tuple(int(v) for v in resolved["camera_size"])
+        config = RobotConfig(
+            urdf=os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf"),
+            arm=ArmConfig(tuple(ARM_JOINTS), self.END_EFFECTOR),
+            gripper=GripperConfig(
+                tuple(FINGER_JOINTS), (MAX_GRIPPER_WIDTH / 2,) * 2, (0.0, 0.0), float(resolved["gripper_force"])
+            ),
+            cameras=tuple(
+                CameraConfig(camera_name, size, position=eye, target=target)
+                for camera_name, (eye, target) in CAMERA_VIEWS.items()
+            ),
+            home=dict(zip(ARM_JOINTS, home, strict=True)),
+        )
+        super().__init__(world, name, base, options, config)
         self.arm_joints = list(ARM_JOINTS)
-        self.reset_joint_positions(dict(zip(ARM_JOINTS, home, strict=True)))
-        self.reset_joint_positions(dict.fromkeys(FINGER_JOINTS, MAX_GRIPPER_WIDTH / 2))
         self._gripper_target = MAX_GRIPPER_WIDTH
         self.finger_coupling = self._couple_fingers(self.options["finger_coupling_force"])
-        width, height = (int(v) for v in self.options["camera_size"])
-        transform = self.transform_base_to_world()
-        for camera_name, (eye, target) in CAMERA_VIEWS.items():
-            self.add_camera(
-                camera_name,
-                scene_camera(
-                    world,
-                    width,
-                    height,
-                    eye=tuple(transform[:3, :3] @ eye + transform[:3, 3]),
-                    target=tuple(transform[:3, :3] @ target + transform[:3, 3]),
-                ),
-            )
-
-    def urdf_path(self) -> str:
-        return os.path.join(pybullet_data.getDataPath(), "franka_panda", "panda.urdf")
 
     # ---------------------------------------------------------------- gripper
     def _couple_fingers(self, max_force: float) -> int:
@@ -134,9 +131,9 @@ class Panda(Robot):
             dict.fromkeys(FINGER_JOINTS, width / 2.0), max_efforts=dict.fromkeys(FINGER_JOINTS, limit)
         )
 
-    def open_gripper(self) -> None:
-        """Open fully (0.08 m)."""
-        self.set_gripper_width(MAX_GRIPPER_WIDTH)
+    def open_gripper(self, force: float | None = None) -> None:
+        """Open fully (0.08 m), with the force limit (N per finger)."""
+        self.set_gripper_width(MAX_GRIPPER_WIDTH, force)
 
     def close_gripper(self, force: float | None = None) -> None:
         """Close with the force limit (N per finger): the fingers stop on whatever they hold."""
@@ -151,6 +148,3 @@ class Panda(Robot):
         """Last commanded opening (m)."""
         return self._gripper_target
 
-    def transform_end_effector_to_world(self) -> np.ndarray:
-        """4x4 pose of ``panda_grasptarget`` in the world."""
-        return self.transform_link_to_world(self.END_EFFECTOR)
