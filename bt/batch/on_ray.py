@@ -12,6 +12,7 @@ as locally, and the results equal the local pool's for the same seeds.
 from __future__ import annotations
 
 import os
+import socket
 import sys
 import time
 from collections import deque
@@ -23,6 +24,7 @@ from bt.batch.worker import Attempt, WorkerSlot
 from bt.errors import Location, SpecError, SpecErrors
 
 POLL_S = 0.2
+ALIVE_CHECK_S = 2.0  # how often the driver asks whether its Ray instance still has a live node
 _SLOT: WorkerSlot | None = None  # one per Ray worker process, kept between tasks
 
 
@@ -77,6 +79,9 @@ def run_ray(queue: deque[Attempt], address: str, workers: int,
 
     remote = ray.remote(num_cpus=1, max_retries=0)(run_attempt)
     running: dict[Any, tuple[Attempt, float]] = {}
+    instance = _Instance(ray.get_runtime_context().gcs_address)
+    checked = time.monotonic()
+    lost = False
     try:
         while queue or running:
             while queue and len(running) < max(1, workers):
@@ -88,6 +93,8 @@ def run_ray(queue: deque[Attempt], address: str, workers: int,
                 try:
                     row = ray.get(ref)
                 except WorkerCrashedError:
+                    if instance.gone():  # the whole instance going down is not this episode's crash
+                        raise RayLostError("the Ray instance stopped mid-batch (its workers died)") from None
                     row = killed_row(attempt.episode, attempt.number, "crashed", exitcode=None,
                                      wall_time=time.monotonic() - submitted)
                 again = finish(attempt, row)
@@ -95,23 +102,39 @@ def run_ray(queue: deque[Attempt], address: str, workers: int,
                     queue.appendleft(again)
             if should_stop():
                 raise Interrupted()
-            if not _alive(ray):
-                raise RayLostError("the Ray instance stopped")
+            if time.monotonic() - checked > ALIVE_CHECK_S:
+                checked = time.monotonic()
+                if instance.gone():
+                    raise RayLostError("the Ray instance stopped mid-batch (its GCS server is unreachable)")
+    except RayLostError:
+        lost = True
+        raise
     except RayError as exc:
-        raise RayLostError(f"Ray failed: {type(exc).__name__}: {str(exc).splitlines()[0][:200]}") from None
+        lost = True
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        raise RayLostError(f"the Ray instance stopped mid-batch ({type(exc).__name__}: {first[:160]})") from None
     finally:
-        for ref in running:
-            try:
-                ray.cancel(ref, force=True)
-            except Exception:  # noqa: BLE001 - the instance may be gone already
-                pass
-        if started_here:
+        for ref in running if not lost else ():
+            ray.cancel(ref, force=True)
+        if started_here or lost:
             ray.shutdown()
 
 
-def _alive(ray: Any) -> bool:
-    """Whether this driver still reaches a live node of its Ray instance."""
-    try:
-        return any(node.get("Alive") for node in ray.nodes())
-    except Exception:  # noqa: BLE001 - any failure to ask means it is gone
-        return False
+class _Instance:
+    """Watches the Ray instance's GCS server: a driver whose GCS is gone gets no error from ``ray.wait``, and
+    Ray ends the whole process after a minute, so the batch notices first and stops with its own error."""
+
+    def __init__(self, gcs_address: str) -> None:
+        host, _, port = gcs_address.rpartition(":")
+        self.address = (host, int(port))
+
+    def gone(self, tries: int = 2, pause: float = 1.0) -> bool:
+        """True when ``tries`` connections to the GCS in a row fail (one may be a busy machine's hiccup)."""
+        for attempt in range(tries):
+            try:
+                socket.create_connection(self.address, timeout=2.0).close()
+                return False
+            except OSError:
+                if attempt + 1 < tries:
+                    time.sleep(pause)
+        return True
