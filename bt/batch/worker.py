@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import pickle
 import signal
 import threading
 import time
@@ -134,8 +135,8 @@ class WorkerSlot:
                 else:
                     self.attempt = None
                     return payload
-        except (EOFError, OSError):
-            pass  # the pipe closed: the process is gone, handled below
+        except (EOFError, OSError, pickle.UnpicklingError):
+            pass  # the pipe closed (or a message was cut off): the process is gone, handled below
         attempt = self.attempt
         wall = time.monotonic() - (self.started or self._dispatched)
         if not self.process.is_alive():
