@@ -47,6 +47,9 @@ from bt.spec import AgentSpec, NodeSpec
 from bt.yamlsrc import Y, decode, load_text
 
 STATUSES = {"SUCCESS": Status.SUCCESS, "FAILURE": Status.FAILURE, "RUNNING": Status.RUNNING}
+STATUS_ENUMS = {"IDLE": 0, "RUNNING": 1, "SUCCESS": 2, "FAILURE": 3, "SKIPPED": 4}
+"""BT.CPP's NodeStatus values, the names a ``return_status_script`` may use (and only it, as in BT.CPP)."""
+_BY_NUMBER = {1: Status.RUNNING, 2: Status.SUCCESS, 3: Status.FAILURE}
 _CONFIG_KEYS = ("return_status", "return_status_script", "async_delay", "success_script", "failure_script",
                 "post_script")
 
@@ -139,6 +142,8 @@ def _status_of(value: Any) -> Status:
         return value
     if isinstance(value, str) and value.upper() in STATUSES:
         return STATUSES[value.upper()]
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and int(value) in _BY_NUMBER:
+        return _BY_NUMBER[int(value)]
     raise RuntimeError(f"return_status_script gave {value!r}, not SUCCESS, FAILURE or RUNNING")
 
 
@@ -265,10 +270,12 @@ class _Reader:
         if not isinstance(y.value, str):
             self._err(y.loc, f"{what} must be a script (a string)")
             return None
-        return compile_script(y.value, y.loc, self.errors, what)
+        enums = STATUS_ENUMS if what.endswith(".return_status_script") else None
+        return compile_script(y.value, y.loc, self.errors, what, enums)
 
 
-def compile_script(text: str, loc: Location, errors: list[SpecError], what: str) -> Any:
+def compile_script(text: str, loc: Location, errors: list[SpecError], what: str,
+                   enums: dict[str, int] | None = None) -> Any:
     """Compile a BT.CPP script for a test node: a callable taking the blackboard namespace, or None + an error."""
     try:
         from bt import scripting  # the BT.CPP scripting grammar
@@ -277,11 +284,12 @@ def compile_script(text: str, loc: Location, errors: list[SpecError], what: str)
                                 "this installation lacks"))
         return None
     try:
-        program = scripting.compile_script(text)
+        program = scripting.compile_script(text, enums)
     except scripting.ScriptError as exc:
-        column = getattr(exc, "column", 0) or 0
-        where = Location(loc.file, loc.line, loc.col + column) if loc.line else loc
-        errors.append(SpecError(where, f"{what}: {exc}"))
+        line, column = getattr(exc, "line", 1) or 1, getattr(exc, "column", 0) or 0
+        # a one-line script in a quoted JSON/YAML string: its first character is one column after the quote
+        where = Location(loc.file, loc.line, loc.col + column) if loc.line and line == 1 else loc
+        errors.append(SpecError(where, f"{what}: {getattr(exc, 'message', exc)}"))
         return None
     return lambda namespace: program.run(namespace)
 

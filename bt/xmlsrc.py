@@ -229,8 +229,11 @@ class _Reader:
                 key_locs.setdefault("include", child.loc)
             elif child.tag == "BehaviorTree":
                 tree_id = child.attrs.get("ID")
+                if not tree_id and len([c for c in root.children if c.tag == "BehaviorTree"]) == 1:
+                    # BT.CPP accepts one tree without an ID: it is the document's main tree.
+                    tree_id = root.attrs.get("main_tree_to_execute") or "MainTree"
                 if not tree_id:
-                    self._err(child.loc, "<BehaviorTree> needs an 'ID'")
+                    self._err(child.loc, "<BehaviorTree> needs an 'ID' (only a document's single tree may go without)")
                     continue
                 if tree_id in trees:
                     self._err(child.attr_locs.get("ID", child.loc), f"tree '{tree_id}' is defined twice",
@@ -327,8 +330,12 @@ def _located(value: Any, loc: Location) -> Y:
 
 
 def _same_name(port: str, text: str) -> str:
-    """BT.CPP's ``port="{=}"``: the blackboard key named like the port."""
-    return f"{{{port}}}" if text.strip() == "{=}" else text
+    """BT.CPP's ``port="{=}"``: the blackboard key named like the port; a reference with spaces around it
+    (``" {key} "``) is the reference, as BT.CPP trims them."""
+    stripped = text.strip()
+    if stripped == "{=}":
+        return f"{{{port}}}"
+    return stripped if _is_reference(stripped) else text
 
 
 def _remapped(inner: str, text: str) -> Any:

@@ -80,6 +80,8 @@ class TreeHarness:
         seed: The run's seed (its random generator, and the scene's randomisation).
         agent: The agent's name: its blackboard namespace is ``/<agent>``.
         trace: Write the run's JSON Lines trace here.
+        substitute: Substitution rules applied before the tree is built, as ``bt run --substitute`` does: a
+            rules file (JSON or YAML) or rules from :func:`bt.substitution.rules_from_text`.
 
     Raises:
         bt.errors.SpecErrors: The tree (or world, or robot) is invalid, with its location.
@@ -88,7 +90,8 @@ class TreeHarness:
     def __init__(self, tree: str | os.PathLike[str] | Mapping[str, Any], *, leaves: Iterable[type] = (),
                  registry: Registry | None = None, blackboard: Mapping[str, Any] | None = None,
                  world: Mapping[str, Any] | None = None, robot: Mapping[str, Any] | None = None,
-                 tick_hz: float = 20.0, seed: int = 0, agent: str = "main", trace: str | None = None) -> None:
+                 tick_hz: float = 20.0, seed: int = 0, agent: str = "main", trace: str | None = None,
+                 substitute: str | os.PathLike[str] | list[Any] | None = None) -> None:
         self.registry = _registry_with(leaves, registry)
         self.agent = agent
         loc = Location(TEST_FILE, 1, 1)
@@ -102,6 +105,13 @@ class TreeHarness:
         scenario_y = _located({"world": world_y, "agents": {agent: _located(agent_body, loc)}}, loc)
         path = self._scenario_path
         self.scenario: Scenario = Loader(self.registry, check_world=world is not None).scenario_from(path, scenario_y)
+        if substitute is not None:
+            from bt.substitution import load_rules
+            from bt.substitution import substitute as apply_rules
+
+            rules = load_rules(os.fspath(substitute), self.registry) if isinstance(substitute, (str, os.PathLike)) \
+                else list(substitute)
+            apply_rules(list(self.scenario.agents.values()), rules)
         self.runner = Runner(self.scenario, seed=seed, trace_path=trace)
         self.runner.setup()
         self.built = self.runner.trees[0]

@@ -159,3 +159,29 @@ def test_bt_cpp_sample_shape_loads(tmp_path):
     assert [r.filter for r in rules] == ["mysub/action_*", "talk", "last_action"]
     assert rules[2].target == TestNodeConfig("MyTest", async_delay_ms=2000.0)
     assert rules[1].target.tag == "Log"
+
+
+def test_scripts_of_a_test_node_run_in_its_scope(tmp_path, capsys):
+    pytest.importorskip("bt.scripting")
+    rules = {
+        "TestNodeConfigs": {
+            "Flagging": {"return_status": "SUCCESS", "post_script": "flag := true; count := 41 + 1"},
+            "Scripted": {"return_status_script": "flag ? FAILURE : SUCCESS",
+                         "failure_script": "branch := 'failure'", "success_script": "branch := 'success'"},
+        },
+        "SubstitutionRules": {"slow": "Flagging", "arm/action_*": "Succeed", "last_action": "Scripted"},
+    }
+    code, lines, err = run(tmp_path, capsys, rules)
+    assert code == 1, err
+    assert lines[-1]["roots"] == {"main": "FAILURE"}
+    assert lines[-1]["blackboard"]["main"] == {"branch": "failure", "count": 42, "flag": True}
+
+
+def test_a_script_syntax_error_is_located_inside_the_script():
+    pytest.importorskip("bt.scripting")
+    text = '{"TestNodeConfigs": {"T": {"return_status": "SUCCESS", "post_script": "x := := 1"}}, ' \
+           '"SubstitutionRules": {}}'
+    with pytest.raises(SpecErrors) as caught:
+        rules_from_text(text, "r.json", default_registry(), is_json=True)
+    message = caught.value.errors[0].format()
+    assert message.startswith("r.json:1:") and "T.post_script" in message, message

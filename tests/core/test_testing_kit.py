@@ -138,3 +138,12 @@ def test_the_docs_example_is_a_passing_test_file(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     collected = re.search(r"(\d+) passed", done.stdout)
     assert collected and int(collected.group(1)) >= 3, done.stdout
+
+
+def test_substitution_rules_mock_a_leaf_in_a_unit_test(bt_tree, tmp_path):
+    rules = tmp_path / "rules.yaml"
+    rules.write_text("TestNodeConfigs: {Quick: {return_status: SUCCESS, async_delay: 100}}\n"
+                     "SubstitutionRules: {slow: Quick}\n")
+    h = bt_tree("Sequence: {memory: true, children: [{Wait: {name: slow, duration: 60}}, Succeed]}",
+                substitute=str(rules))
+    assert h.run() is Status.SUCCESS and h.ticked_at == pytest.approx(0.1)

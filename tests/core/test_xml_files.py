@@ -178,3 +178,22 @@ def test_summary_leaves_out_unnamed_keys_and_reports_values_too_large(write, tmp
     summary = summary_of(trace)
     assert summary["blackboard"] == {"a": {"small": [1, 2]}}
     assert summary["blackboard_omitted"] == {"a": {"cloud": "34000 characters of JSON"}}
+
+
+def test_bt_cpp_leniencies_kept_a_single_tree_without_id_and_spaces_around_a_reference(write, tmp_path):
+    path = write({"t.xml": """
+        <root BTCPP_format="4">
+          <BehaviorTree>
+            <Sequence memory="true">
+              <SetBlackboard value="5" key=" {x} "/>
+              <CheckBlackboard value="{x}  " expected="5"/>
+            </Sequence>
+          </BehaviorTree>
+        </root>
+        """})
+    trace = tmp_path / "t.jsonl"
+    assert main(["run", str(path), "--trace", str(trace), "--quiet"]) == 0
+    assert summary_of(trace)["blackboard"] == {"main": {"x": 5}}
+    two = write({"two.xml": '<root BTCPP_format="4"><BehaviorTree><Succeed/></BehaviorTree>'
+                            '<BehaviorTree ID="b"><Fail/></BehaviorTree></root>'})
+    assert main(["validate", str(two)]) == 2
