@@ -83,7 +83,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     if args.format == "ascii":
         print("\n\n".join(ascii_tree(a) for a in agents))
         return 0
-    dot = dot_graph(agents)
+    dot = dot_graph(agents, ports=args.ports)
     if args.format == "dot":
         if args.output:
             with open(args.output, "w", encoding="utf-8") as handle:
@@ -93,11 +93,11 @@ def cmd_show(args: argparse.Namespace) -> int:
         return 0
     executable = shutil.which("dot")
     if executable is None:
-        print("error: --format png needs Graphviz's 'dot' (apt-get install graphviz); "
+        print(f"error: --format {args.format} needs Graphviz's 'dot' (apt-get install graphviz); "
               "use --format dot to get the graph text", file=sys.stderr)
         return EXIT_INVALID
-    output = args.output or os.path.splitext(os.path.basename(args.file))[0] + ".png"
-    subprocess.run([executable, "-Tpng", "-o", output], input=dot.encode(), check=True)
+    output = args.output or os.path.splitext(os.path.basename(args.file))[0] + "." + args.format
+    subprocess.run([executable, f"-T{args.format}", "-o", output], input=dot.encode(), check=True)
     print(f"wrote {output}")
     return 0
 
@@ -366,8 +366,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         done = substitute(list(loaded.agents.values()), rules)
         for rule in done.unused:
             print(f"{rule.loc}: warning: substitution rule '{rule.filter}' matches no leaf", file=sys.stderr)
-    if loaded.world.scene == "none" and (args.record or args.snapshot or args.gui):
-        flag = "--record" if args.record else "--snapshot" if args.snapshot else "--gui"
+    if args.keep_states and not args.trace:
+        print(f"{args.file}: error: --keep-states writes the state log beside the trace: give --trace too",
+              file=sys.stderr)
+        return EXIT_INVALID
+    if loaded.world.scene == "none" and (args.record or args.snapshot or args.gui or args.keep_states):
+        flag = ("--record" if args.record else "--snapshot" if args.snapshot else "--gui" if args.gui
+                else "--keep-states")
         print(f"{args.file}: error: {flag} needs a physics world; this scenario has world scene 'none'",
               file=sys.stderr)
         return EXIT_INVALID
@@ -391,6 +396,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         runner.setup()
+        if args.keep_states:
+            runner.world.log_states_to(
+                states_path(args.trace), options=dict(loaded.world.options),
+                robots={a.name: dict(a.robot) for a in loaded.agents.values() if a.robot is not None})
         result = runner.run()
     finally:
         for sig, handler in previous.items():
@@ -403,6 +412,28 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.record:
             print(f"video: {args.record}")
     return result.exit_code
+
+
+def states_path(trace: str) -> str:
+    """Where ``--keep-states`` puts the state log of a trace: ``run.jsonl`` -> ``run.states.jsonl``."""
+    base = trace[: -len(".jsonl")] if trace.endswith(".jsonl") else trace
+    return base + ".states.jsonl"
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from bt.sim.recording import StateLogError, render_state_log
+
+    path = args.states or states_path(args.file)
+    try:
+        frames = render_state_log(path, args.output, fps=args.fps, size=args.size, workers=args.workers)
+    except StateLogError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_INVALID
+    except ValueError as exc:  # e.g. the output's directory does not exist
+        print(f"{args.output}: error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    print(f"wrote {args.output} ({frames} frames)")
+    return 0
 
 
 # -- batch and report -----------------------------------------------------------------------------------------
@@ -564,6 +595,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=_positive, default=15.0, help="frames per sim second for --record/--snapshot")
     p.add_argument("--size", type=_size, default=(480, 360), metavar="WxH", help="frame size (default 480x360)")
     p.add_argument("--trace", metavar="OUT.jsonl", help="write the JSON Lines trace")
+    p.add_argument("--keep-states", action="store_true",
+                   help="also log body states per tick beside the trace (OUT.states.jsonl) for 'bt render'")
     p.add_argument("--max-sim-time", type=_positive, default=None, help="override world.max_sim_time (s)")
     p.add_argument("--quiet", action="store_true", help="no status line and no summary")
     p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
@@ -600,9 +633,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("show", help="draw a tree")
     p.add_argument("file")
-    p.add_argument("--format", choices=["ascii", "dot", "png", "xml"], default="ascii",
-                   help="xml: the tree file as BehaviorTree.CPP XML")
-    p.add_argument("--output", "-o", help="output file (dot, png)")
+    p.add_argument("--format", choices=["ascii", "dot", "png", "svg", "xml"], default="ascii",
+                   help="xml: the tree file as BehaviorTree.CPP XML; png and svg need Graphviz")
+    p.add_argument("--ports", action="store_true", help="dot/png/svg: show every node's ports and parameters")
+    p.add_argument("--output", "-o", help="output file (dot, png, svg, xml)")
     plugin_arg(p)
     p.set_defaults(func=cmd_show)
 
@@ -642,6 +676,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--btlog", metavar="OUT.btlog",
                    help="write the run as a Groot2 replay log (BT.CPP 4 FileLogger2 format) instead")
     p.set_defaults(func=cmd_trace)
+
+    p = sub.add_parser("render", help="draw the video of a finished run from its kept state log")
+    p.add_argument("file", metavar="TRACE", help="the run's trace (its state log is TRACE.states.jsonl)")
+    p.add_argument("--output", "-o", required=True, metavar="OUT.mp4")
+    p.add_argument("--states", metavar="STATES.jsonl", help="the state log, if not beside the trace")
+    p.add_argument("--fps", type=_positive, default=15.0, help="frames per sim second")
+    p.add_argument("--size", type=_size, default=(480, 360), metavar="WxH", help="frame size (default 480x360)")
+    p.add_argument("--workers", type=int, default=None, help="rendering processes (default: one per CPU)")
+    p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("view", help="a trace as one self-contained HTML page (trees, timeline, video)")
     p.add_argument("file")
