@@ -388,17 +388,28 @@ class World:
         return self.scene.failed_criteria()
 
     # ---------------------------------------------------------------- recording
-    def start_recording(self, path: str, fps: float = 30.0, size: tuple[int, int] = (640, 480)) -> None:
-        """Write an mp4 (cv2.VideoWriter) from the scene's chase camera, one frame per 1/fps of sim time."""
+    def start_recording(self, path: str, fps: float = 30.0, size: tuple[int, int] = (640, 480),
+                        workers: int | None = None) -> None:
+        """Write an mp4 (cv2.VideoWriter) from the scene's chase camera, one frame per 1/fps of sim time.
+
+        ``workers``: forked rendering processes (default: one per CPU; 0 renders in this process).
+        """
         from bt.sim.recording import VideoRecorder
 
-        self._recorders.append(VideoRecorder(self, path, fps=fps, size=size))
+        self._recorders.append(VideoRecorder(self, path, fps=fps, size=size, workers=workers))
 
-    def snapshot_to(self, directory: str, fps: float = 10.0, size: tuple[int, int] = (640, 480)) -> None:
+    def snapshot_to(self, directory: str, fps: float = 10.0, size: tuple[int, int] = (640, 480),
+                    workers: int | None = None) -> None:
         """Write PNG frames of the chase camera into ``directory`` at ``fps`` of sim time."""
         from bt.sim.recording import SnapshotRecorder
 
-        self._recorders.append(SnapshotRecorder(self, directory, fps=fps, size=size))
+        self._recorders.append(SnapshotRecorder(self, directory, fps=fps, size=size, workers=workers))
+
+    def log_states_to(self, path: str, *, options: dict, robots: dict[str, dict]) -> None:
+        """Log body states after every tick to ``path`` (JSON Lines) for ``bt render``; see ``StateLog``."""
+        from bt.sim.recording import StateLog
+
+        self._recorders.append(StateLog(self, path, options=options, robots=robots))
 
     def capture_frame_if_due(self) -> None:
         """Write recorder frames that are due by sim time (the runner calls this after each BT tick)."""

@@ -49,3 +49,63 @@ def test_recording_rejects_bad_arguments(tmp_path):
             world.start_recording(str(tmp_path / "a.mp4"), size=(161, 120))
         with pytest.raises(ValueError, match="directory"):
             world.start_recording(str(tmp_path / "missing" / "a.mp4"))
+
+
+def _frames(path) -> list[np.ndarray]:
+    capture = cv2.VideoCapture(str(path))
+    frames = []
+    while True:
+        ok, frame = capture.read()
+        if not ok:
+            break
+        frames.append(frame)
+    capture.release()
+    return frames
+
+
+def _walk_and_record(path, workers: int) -> None:
+    with World(scene="basket_carry", seed=0) as world:
+        walker = world.add_robot("left", {"model": "nao"})
+        world.add_robot("right", {"model": "nao"})
+        world.ready()
+        world.start_recording(str(path), fps=10.0, size=(96, 72), workers=workers)
+        walker.set_base_velocity(0.3, 0.0, 0.0)
+        for _ in range(30):
+            world.step(12)
+            world.capture_frame_if_due()
+
+
+def test_frames_rendered_in_forked_workers_are_the_frames_of_the_run(tmp_path):
+    _walk_and_record(tmp_path / "inline.mp4", workers=0)
+    _walk_and_record(tmp_path / "forked.mp4", workers=2)
+    inline, forked = _frames(tmp_path / "inline.mp4"), _frames(tmp_path / "forked.mp4")
+    assert len(inline) == len(forked) == 16
+    assert np.abs(inline[0].astype(int) - inline[-1].astype(int)).mean() > 0.5  # the robot moved
+    for a, b in zip(inline, forked, strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_bt_render_from_the_state_log_draws_the_recorded_frames(tmp_path, capsys):
+    from bt.cli import main
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    scenario = os.path.join(root, "trees", "examples", "panda_reach.yaml")
+    trace, recorded, rendered = (str(tmp_path / n) for n in ("run.jsonl", "recorded.mp4", "rendered.mp4"))
+    common = ["--size", "96x72", "--fps", "10"]
+    assert main(["run", scenario, "--quiet", "--max-sim-time", "2", "--trace", trace, "--keep-states",
+                 "--record", recorded, *common]) in (0, 1)
+    assert os.path.exists(str(tmp_path / "run.states.jsonl"))
+    assert main(["render", trace, "-o", rendered, *common, "--workers", "1"]) == 0
+    assert "frames" in capsys.readouterr().out
+    a, b = _frames(recorded), _frames(rendered)
+    assert len(a) == len(b) >= 20
+    assert np.abs(a[0].astype(int) - a[-1].astype(int)).mean() > 0.2  # the arm moved
+    for k, (x, y) in enumerate(zip(a, b, strict=True)):
+        assert np.array_equal(x, y), f"frame {k} differs"
+
+
+def test_bt_render_without_a_state_log_is_an_input_error(tmp_path, capsys):
+    from bt.cli import main
+
+    assert main(["render", str(tmp_path / "run.jsonl"), "-o", str(tmp_path / "x.mp4")]) == 2
+    assert "--keep-states" in capsys.readouterr().err
