@@ -76,7 +76,8 @@ def test_show_ascii_and_dot(capsys):
     assert main(["show", HANDSHAKE, "--format", "dot"]) == 0
     dot = capsys.readouterr().out
     assert dot.startswith("digraph bt {") and 'subgraph "cluster_bob"' in dot
-    assert dot.count("->") == 2 * 6  # 7 nodes per agent, 6 edges each
+    assert dot.count("->") - dot.count("style=dashed") == 2 * 6  # 7 nodes per agent, 6 edges each
+    assert dot.count("style=dashed") == 2  # the Syncs on 'go' and on 'done' linked across the agents
 
 
 def test_show_xml_is_bt_cpp_format(capsys):
