@@ -24,6 +24,7 @@ import re
 import types
 import typing
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -53,7 +54,8 @@ SCENARIO_KEYS = {
 }
 AGENT_KEYS = {
     "tree": f"a tree file (a path ending in {'/'.join(TREE_SUFFIXES)}, relative to the scenario) or an inline tree",
-    "robot": "physics worlds only: {model: NAME, base: [x, y, z, yaw_deg], ...model options}",
+    "robot": "physics worlds only: {model: NAME, base: [x, y, z, yaw_deg], ...model options}, or "
+             "{urdf: FILE, base: ..., arm, gripper, cameras, home, fixed_base}",
     "blackboard": "initial values of the agent's namespace (`/<agent>/<key>`)",
 }
 LIBRARY_KEYS = {
@@ -77,6 +79,7 @@ WORLD_BOUNDS: dict[str, dict[str, float]] = {
     "max_sim_time": {"exclusiveMinimum": 0},
 }
 ROBOT_BASE_DOC = "[x, y, z, yaw_deg]: metres and degrees, world frame"
+_BASE_TYPE = tuple[float, float, float, float]  # what bt.spec converts robot.base to
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -400,8 +403,7 @@ def _summary(obj: Any) -> str:
 def _robot_def() -> dict[str, Any]:
     from bt.sim import ROBOT_MODELS
 
-    base_type = tuple[float, float, float, float]  # what bt.spec converts robot.base to
-    base = _documented(literal_schema(base_type) or {}, ROBOT_BASE_DOC, type_name(base_type))
+    base = _documented(literal_schema(_BASE_TYPE) or {}, ROBOT_BASE_DOC, type_name(_BASE_TYPE))
     rules = []
     for model in sorted(ROBOT_MODELS):
         declared = ROBOT_MODELS[model].OPTIONS
@@ -422,6 +424,64 @@ def _robot_def() -> dict[str, Any]:
         "required": ["model"],
         "allOf": rules,
     }
+
+
+# What bt.sim.robot_spec checks beyond the types of bt.sim.robots.config: required keys and bounds.
+URDF_REQUIRED = {"robot": ["urdf"], "gripper": ["joints", "open", "closed"], "camera": ["name"]}
+URDF_DOCS = {
+    "urdf": "path to a URDF file, relative to the scenario file, else in pybullet_data",
+    "base": ROBOT_BASE_DOC,
+    "arm": "the arm: joints from the base outward and the end-effector link (default: derived from the URDF)",
+    "gripper": "the gripper: its joints, their open and closed positions (one, or one per joint) and force",
+    "cameras": "cameras: fixed ({name, position, target} in the base frame) or on a link ({name, link})",
+    "home": "initial joint positions by name (rad or m; the others start at 0)",
+    "fixed_base": "weld the base to the world",
+}
+
+
+def _config_schema(config: type, keys: Iterable[str], required: list[str]) -> dict[str, Any]:
+    """A robot-config section: the keys the validator allows, typed by the config dataclass's fields."""
+    hints = typing.get_type_hints(config)
+    properties: dict[str, Any] = {}
+    for key in sorted(keys):
+        tp = hints.get(key)
+        if tp is None:
+            properties[key] = {}
+            continue
+        args = typing.get_args(tp)
+        if typing.get_origin(tp) is tuple and len(args) == 2 and args[1] is Ellipsis and args[0] is float:
+            schema = {"anyOf": [literal_schema(float), literal_schema(tp)]}  # one value, or one per joint
+        else:
+            schema = literal_schema(tp) or {}
+        properties[key] = {**schema, "description": type_name(tp).replace(", Ellipsis]", ", ...]")}
+    return {"type": "object", "properties": properties, "required": required, "additionalProperties": False}
+
+
+def _urdf_robot_def() -> dict[str, Any]:
+    from bt.sim.robot_spec import CAMERA_KEYS, ROBOT_KEYS
+    from bt.sim.robots.config import ArmConfig, CameraConfig, GripperConfig, RobotConfig
+
+    camera = _config_schema(CameraConfig, CAMERA_KEYS, URDF_REQUIRED["camera"])
+    camera["properties"]["size"]["prefixItems"] = [{"type": "integer", "minimum": 1}] * 2
+    camera["properties"]["fov"] = {**camera["properties"]["fov"], "exclusiveMinimum": 0, "exclusiveMaximum": 180}
+    camera["anyOf"] = [{"required": ["link"], "not": {"anyOf": [{"required": ["position"]}, {"required": ["target"]}]}},
+                       {"required": ["position", "target"], "not": {"required": ["link"]}}]
+    gripper = _config_schema(GripperConfig, ("joints", "open", "closed", "force"), URDF_REQUIRED["gripper"])
+    gripper["properties"]["force"] = {**gripper["properties"]["force"], "exclusiveMinimum": 0}
+    arm = _config_schema(ArmConfig, ("joints", "end_effector"), [])
+    robot = _config_schema(RobotConfig, ROBOT_KEYS, URDF_REQUIRED["robot"])
+    sections = {"arm": (arm, "mapping"), "gripper": (gripper, "mapping"),
+                "cameras": ({"type": "array", "items": camera}, "list of cameras")}
+    for key, schema in list(robot["properties"].items()):
+        section, kind = sections.get(key, (schema, schema.get("description", "")))
+        robot["properties"][key] = _documented(section, URDF_DOCS.get(key, ""), kind)
+    robot["properties"]["base"] = _documented(literal_schema(_BASE_TYPE) or {}, ROBOT_BASE_DOC, type_name(_BASE_TYPE))
+    robot["properties"]["urdf"]["minLength"] = 1
+    for section in (arm, gripper):
+        for value in section["properties"].values():
+            if value.get("type") == "array":
+                value["minItems"] = 1
+    return robot
 
 
 def _blackboard_def(what: str) -> dict[str, Any]:
@@ -505,7 +565,11 @@ def json_schema(registry: Registry) -> dict[str, Any]:
         "library": _library_def(),
         "treeFile": {"if": _is_library(), "then": {"$ref": "#/$defs/library"}, "else": {"$ref": "#/$defs/node"}},
         "world": _world_def(),
-        "robot": _robot_def(),
+        "robot": {"type": "object", "description": AGENT_KEYS["robot"],
+                  "if": {"required": ["urdf"], "not": {"required": ["model"]}},
+                  "then": {"$ref": "#/$defs/urdfRobot"}, "else": {"$ref": "#/$defs/modelRobot"}},
+        "modelRobot": _robot_def(),
+        "urdfRobot": _urdf_robot_def(),
         "blackboard": _blackboard_def(AGENT_KEYS["blackboard"]),
         "scenario": _scenario_def(),
     }

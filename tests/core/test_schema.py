@@ -17,6 +17,7 @@ from bt.cli import main
 from bt.errors import SpecErrors
 from bt.registry import default_registry
 from bt.schema import REFERENCE_PATTERN, json_schema
+from bt.spec import Loader
 from bt.yamlsrc import load_file, load_text
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -216,3 +217,33 @@ def test_an_inout_port_takes_only_a_reference():
     validator = jsonschema.Draft202012Validator(schema)
     assert _errors(validator, {"Tally": {"count": "{n}", "step": 2}}) == []
     assert _errors(validator, {"Tally": {"count": 3}})
+
+
+def test_a_robot_from_a_urdf_its_arm_gripper_cameras_and_home(validator, tmp_path):
+    robot = {"urdf": "xarm/xarm6_with_gripper.urdf", "base": [0, 0, 0, 0],
+             "arm": {"joints": ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6"], "end_effector": "link6"},
+             "cameras": [{"name": "wrist", "link": "link6", "fov": 60},
+                         {"name": "side", "position": [1, 0, 1], "target": [0, 0, 0], "size": [64, 48]}],
+             "home": {"joint2": 0.3}, "fixed_base": True}
+    scenario = {"world": {"scene": "empty"}, "agents": {"arm": {"robot": robot, "tree": "Succeed"}}}
+    path = tmp_path / "s.yaml"
+    path.write_text(json.dumps(scenario))
+    Loader(default_registry()).load_scenario(str(path))  # the loader accepts it (the URDF of pybullet_data)
+    assert _errors(validator, scenario) == []
+    bad = [
+        {**robot, "grippr": {}},  # an unknown key
+        {**robot, "cameras": [{"name": "c", "link": "link6", "position": [0, 0, 1], "target": [0, 0, 0]}]},
+        {**robot, "cameras": [{"link": "link6"}]},  # a camera needs a name
+        {**robot, "cameras": [{"name": "c", "link": "link6", "fov": 200}]},
+        {**robot, "gripper": {"joints": ["drive_joint"], "open": 0.0}},  # no 'closed'
+        {**robot, "gripper": {"joints": ["drive_joint"], "open": 0.0, "closed": 0.8, "force": 0}},
+        {**robot, "arm": {"joints": []}},
+        {**robot, "home": {"joint2": "up"}},
+        {**robot, "model": "panda"},  # a model robot takes no urdf
+    ]
+    for robot_bad in bad:
+        wrong = {**scenario, "agents": {"arm": {"robot": robot_bad, "tree": "Succeed"}}}
+        assert _errors(validator, wrong), robot_bad
+        path.write_text(json.dumps(wrong))
+        with pytest.raises(SpecErrors):  # and so does the loader: the schema is never the stricter one
+            Loader(default_registry()).load_scenario(str(path))
