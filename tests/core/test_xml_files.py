@@ -197,3 +197,15 @@ def test_bt_cpp_leniencies_kept_a_single_tree_without_id_and_spaces_around_a_ref
     two = write({"two.xml": '<root BTCPP_format="4"><BehaviorTree><Succeed/></BehaviorTree>'
                             '<BehaviorTree ID="b"><Fail/></BehaviorTree></root>'})
     assert main(["validate", str(two)]) == 2
+
+
+def test_the_readme_xml_example_runs(tmp_path, capsys):
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[2] / "trees" / "examples" / "hello_btcpp.xml"
+    trace = tmp_path / "hello.jsonl"
+    assert main(["run", str(example), "--trace", str(trace)]) == 0
+    out = capsys.readouterr().out
+    assert "exit: all_roots_ended after 31 ticks, 1.50 s sim time" in out
+    summary = summary_of(trace)
+    assert summary["roots"] == {"main": "SUCCESS"} and summary["blackboard"] == {"main": {"pause": 0.5}}
