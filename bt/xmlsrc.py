@@ -8,7 +8,8 @@ alike and every error points at the XML line and column:
   ``<include path="other.xml"/>`` becomes an include (an XML or YAML tree file, relative to this one);
   ``<TreeNodesModel>`` (Groot's palette) is skipped.
 - An element is a node whose tag is its element name (``<Action ID="X">`` and the other v3 category names
-  stand for ``<X>``). Its attributes are its ports and parameters, typed by their declared types (``"0.5"``
+  stand for ``<X>``). Groot's metadata attributes ``_description``, ``_uid`` and ``_fullpath`` are dropped. Its
+  attributes are its ports and parameters, typed by their declared types (``"0.5"``
   -> 0.5 for a float port, ``"a;b"`` -> a list); a value that does not fit stays a string, which the loader
   reports with the expected type. ``port="{=}"`` is ``port="{port}"``.
 - ``<SubTree ID="x" name="n" inner="{outer}"/>``: ``ID`` is the tree, ``name`` its scope, the other attributes
@@ -39,6 +40,7 @@ XML_SUFFIXES = (".xml",)
 _V3_CATEGORIES = ("Action", "Condition", "Control", "Decorator")
 _TOP_LEVEL = ("BehaviorTree", "include", "TreeNodesModel")
 _MAX_DEPTH = 200
+_METADATA = {"_description", "_uid", "_fullpath"}  # Groot's notes and ids: they change nothing a node does
 _ATTRIBUTE_RE = re.compile(rb"""\s+([^\s=/>]+)\s*=\s*("[^"]*"|'[^']*')""")
 
 
@@ -268,6 +270,8 @@ class _Reader:
         attr_locs = dict(element.attr_locs)
         if tag in _V3_CATEGORIES and "ID" in attrs:
             tag = attrs.pop("ID")
+        for key in _METADATA & attrs.keys():
+            del attrs[key]
         body: dict[str, Y] = {}
         locs: dict[str, Location] = {}
 

@@ -180,11 +180,11 @@ def test_summary_leaves_out_unnamed_keys_and_reports_values_too_large(write, tmp
     assert summary["blackboard_omitted"] == {"a": {"cloud": "34000 characters of JSON"}}
 
 
-def test_bt_cpp_leniencies_kept_a_single_tree_without_id_and_spaces_around_a_reference(write, tmp_path):
+def test_bt_cpp_leniencies_kept_a_single_tree_without_id_spaces_around_a_reference_groot_metadata(write, tmp_path):
     path = write({"t.xml": """
         <root BTCPP_format="4">
-          <BehaviorTree>
-            <Sequence memory="true">
+          <BehaviorTree _description="Groot's notes are dropped">
+            <Sequence memory="true" _description="a note" _uid="3">
               <SetBlackboard value="5" key=" {x} "/>
               <CheckBlackboard value="{x}  " expected="5"/>
             </Sequence>
