@@ -104,6 +104,30 @@ def _literal(text: str) -> Any:
     raise ValueError(text)
 
 
+def builtin_documents(checkout: Path, builtins: set[str]) -> list[tuple[str, str]]:
+    """Every XML document in tests/ and examples/ (``.xml`` files and raw string literals in the C++ sources)
+    whose nodes are all built-in, as (where, text)."""
+    found = []
+    for path in sorted([*checkout.glob("tests/**/*"), *checkout.glob("examples/**/*")]):
+        if path.suffix == ".xml":
+            texts = [path.read_text(encoding="utf-8", errors="replace")]
+        elif path.suffix in (".cpp", ".h", ".hpp"):
+            source = path.read_text(encoding="utf-8", errors="replace")
+            texts = [m.group("body") for m in _RAW.finditer(source) if "<root" in m.group("body")]
+        else:
+            continue
+        for index, text in enumerate(texts):
+            if _uses_only(text, builtins):
+                found.append((f"{path.relative_to(checkout).as_posix()}#{index}", text))
+    return found
+
+
+def _uses_only(xml: str, builtins: set[str]) -> bool:
+    tags = set(re.findall(r"<\s*([A-Za-z_][\w.-]*)", xml))
+    ids = set(re.findall(r"<\s*(?:Action|Condition|Control|Decorator)\s[^>]*\bID\s*=\s*\"(\w+)\"", xml))
+    return not (tags | ids) - _STRUCTURAL - builtins
+
+
 def extract(checkout: Path, builtins: set[str]) -> tuple[list[Case], int]:
     """Cases of built-in-only trees with an asserted status; and how many XML documents were seen in all."""
     cases: list[Case] = []
@@ -124,9 +148,7 @@ def extract(checkout: Path, builtins: set[str]) -> tuple[list[Case], int]:
             if len(docs) != 1:
                 continue
             xml = docs[0]
-            tags = set(re.findall(r"<\s*([A-Za-z_][\w.-]*)", xml))
-            ids = set(re.findall(r"<\s*(?:Action|Condition|Control|Decorator)\s[^>]*\bID\s*=\s*\"(\w+)\"", xml))
-            if (tags | ids) - _STRUCTURAL - builtins:
+            if not _uses_only(xml, builtins):
                 continue
             tick = _TICK.search(body)
             status = None
@@ -220,12 +242,32 @@ def main(argv: list[str] | None = None) -> int:
         for case in cases:
             if not case.outcome:
                 run_case(case, Path(tmp))
+    documents_builtin = builtin_documents(args.checkout, builtins)
+    imported = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        from bt.errors import SpecErrors
+        from bt.registry import default_registry
+        from bt.spec import Loader
+
+        registry = default_registry(_PLUGINS)
+        for index, (where, text) in enumerate(documents_builtin):
+            path = args.checkout / where.split("#")[0]  # an .xml file is read in place (its includes)
+            if path.suffix != ".xml":
+                path = Path(tmp) / f"d{index}.xml"
+                path.write_text(text.strip() + "\n", encoding="utf-8")
+            try:
+                Loader(registry, check_world=False).load(str(path), agent="main")
+                imported += 1
+            except SpecErrors as exc:
+                if args.verbose:
+                    print(f"  not imported  {where}: {exc.errors[0].format().replace(str(path), 'doc')}")
     counts: dict[str, int] = {}
     for case in cases:
         counts[case.outcome] = counts.get(case.outcome, 0) + 1
         if args.verbose:
             print(f"{case.outcome:>13}  {case.file} {case.test}: {case.detail}")
     print(f"XML documents in tests/ and examples/ sources: {documents}")
+    print(f"documents using only built-in nodes: {len(documents_builtin)}, of which import: {imported}")
     print(f"tests with one built-in-only tree and an asserted tickWhileRunning status: {len(cases)}")
     for outcome in ("reproduced", "differs", "not imported", "crashed", "skipped"):
         print(f"  {outcome}: {counts.get(outcome, 0)}")
