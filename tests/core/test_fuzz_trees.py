@@ -1,6 +1,6 @@
 """Fuzz: 2,000 seeded mutations of valid XML and YAML tree files load cleanly or fail with located errors.
 
-Each mutant is loaded as ``bt validate`` loads it and, when valid, built into a py_trees tree. The only
+Each mutant is loaded as ``bt validate`` loads it and, when valid, built and run for one sim second. The only
 acceptable outcomes are success or :class:`bt.errors.SpecErrors` whose every error has a location in the
 mutated file; any other exception (a traceback) fails the test and names the seed to replay it.
 """
@@ -16,7 +16,8 @@ import pytest
 from bt.build import build_agent
 from bt.errors import SpecErrors
 from bt.registry import default_registry
-from bt.spec import Loader
+from bt.runner import Runner
+from bt.spec import Loader, tree_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 MUTANTS = 2000
@@ -132,6 +133,10 @@ def _load(path: Path, registry) -> str:
     agents = list(loaded.agents.values()) if hasattr(loaded, "agents") else loaded
     for agent in agents:
         build_agent(agent)
+    # A valid mutant also runs: up to 20 ticks without physics (a leaf's exception is a FAILURE by design; a
+    # control node's or the runner's would propagate and fail the test).
+    runner = Runner(tree_scenario(str(path), agents[0]), max_sim_time=1.0)
+    runner.run()
     return "ok"
 
 
@@ -157,7 +162,6 @@ def test_mutated_tree_files_never_raise_anything_but_located_errors(tmp_path):
             outcomes[_load(path, registry)] += 1
         except Exception as exc:  # noqa: BLE001 - the point of the test
             pytest.fail(f"mutant {index} ({path.name}) raised {type(exc).__name__}: {exc}\n--- file ---\n{text}")
-    print(outcomes)
     assert sum(outcomes.values()) == MUTANTS
     # Both outcomes occur: the mutations neither all break the files nor all leave them valid.
     assert outcomes["ok"] >= 50 and outcomes["error"] >= 1000, outcomes
