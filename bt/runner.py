@@ -143,6 +143,7 @@ class Runner:
             self.world = World(
                 scene=world_spec.scene, seed=self.seed, physics_hz=world_spec.physics_hz,
                 options=dict(world_spec.options), gui=self.gui,
+                objects=world_spec.objects, cameras=world_spec.cameras,
             )
             for agent in self.scenario.agents.values():
                 if agent.robot is not None:

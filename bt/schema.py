@@ -70,6 +70,8 @@ WORLD_DOCS = {
     "tick_hz": "behaviour-tree ticks per simulated second",
     "max_sim_time": "the run stops (exit code 1) after this many sim seconds",
     "options": "scene options, checked against the scene's declared options",
+    "objects": "objects added to the scene: {name, box|sphere|cylinder|urdf|mesh, position, ...} (docs/robots.md)",
+    "cameras": "world cameras: {name, position, target, fov, size} (docs/robots.md)",
 }
 # Bounds the loader checks on world fields (bt.spec.Loader._world).
 WORLD_BOUNDS: dict[str, dict[str, float]] = {
@@ -369,6 +371,8 @@ def _world_def() -> dict[str, Any]:
             schema: dict[str, Any] = {"enum": ["none", *sorted(SCENES)]}
         elif spec_field.name == "options":
             schema = {"type": ["object", "null"]}
+        elif spec_field.name in ("objects", "cameras"):  # checked by bt.sim.scene_spec
+            schema = {"type": ["array", "null"], "items": {"type": "object", "required": ["name"]}}
         else:
             schema = {**(literal_schema(hints[spec_field.name]) or {}), **WORLD_BOUNDS.get(spec_field.name, {})}
         default = spec_field.default if spec_field.default is not dataclasses.MISSING else None
@@ -413,6 +417,16 @@ def _robot_def() -> dict[str, Any]:
                                     **{k: _option_schema(o) for k, o in declared.items()}},
                      "additionalProperties": False},
         })
+    rules.append({  # a URDF robot (bt.sim.robot_spec checks the names against the URDF)
+        "if": {"required": ["urdf"]},
+        "then": {"properties": {
+            "arm": {"type": "object", "description": "{joints: [...], end_effector: LINK}"},
+            "gripper": {"type": "object", "description": "{joints: [...], open: ..., closed: ..., force: N}"},
+            "cameras": {"type": "array", "description": "cameras on links or fixed in the base frame"},
+            "home": {"type": "object", "description": "initial joint positions by name"},
+            "fixed_base": {"type": "boolean"},
+        }},
+    })
     model_doc = {m: _summary(ROBOT_MODELS[m]) for m in sorted(ROBOT_MODELS)}
     return {
         "type": "object",
@@ -420,8 +434,9 @@ def _robot_def() -> dict[str, Any]:
         "properties": {
             "model": {"enum": sorted(ROBOT_MODELS), "description": "; ".join(f"{k}: {v}" for k, v in model_doc.items())},
             "base": base,
+            "urdf": {"type": "string", "description": "a URDF robot: path relative to the scenario, else pybullet_data"},
         },
-        "required": ["model"],
+        "anyOf": [{"required": ["model"]}, {"required": ["urdf"], "not": {"required": ["model"]}}],
         "allOf": rules,
     }
 

@@ -94,6 +94,8 @@ class WorldSpec:
     tick_hz: float = 20.0
     max_sim_time: float = 60.0
     options: dict[str, Any] = field(default_factory=dict)
+    objects: list[dict[str, Any]] = field(default_factory=list)  # declared objects, see bt.sim.scene_spec
+    cameras: list[dict[str, Any]] = field(default_factory=list)  # declared world cameras
     loc: Location = field(default_factory=lambda: Location(""))
 
     @property
@@ -248,6 +250,7 @@ class Loader:
             if key not in allowed:
                 self._err(y.key_loc(key), f"unknown scenario key '{key}'", hint=suggestion(key, allowed))
         world = self._world(y.value.get("world"), Location(shown, 1, 1))
+        self._declared_scene(world, y.value.get("world"), path)
         name = os.path.splitext(os.path.basename(path))[0]
         if "name" in y.value:
             name = str(y.value["name"].value)
@@ -294,6 +297,8 @@ class Loader:
             "tick_hz": Param(float, 20.0),
             "max_sim_time": Param(float, 60.0),
             "options": Param(dict, None),
+            "objects": Param(list, None),
+            "cameras": Param(list, None),
         }
         for key, value_y in y.value.items():
             if key not in fields:
@@ -325,6 +330,19 @@ class Loader:
         if self.check_world:
             self._check_scene(spec, y)
         return spec
+
+    def _declared_scene(self, world: WorldSpec, y: Y | None, scenario_path: str) -> None:
+        """The ``objects`` and ``cameras`` of the world section (see :mod:`bt.sim.scene_spec`)."""
+        if y is None or not y.is_map or not ({"objects", "cameras"} & set(y.value)):
+            return
+        if world.scene == "none":
+            self._err(y.loc, "world 'none' has no objects or cameras (name a scene, e.g. 'empty')", "world")
+            return
+        from bt.sim.scene_spec import check_declared_cameras, check_declared_objects
+
+        base_dir = os.path.dirname(os.path.abspath(scenario_path))
+        world.objects = check_declared_objects(y.value.get("objects"), base_dir, self._err)
+        world.cameras = check_declared_cameras(y.value.get("cameras"), self._err)
 
     def _sim_catalog(self) -> tuple[dict[str, Any], dict[str, Any]] | None:
         try:

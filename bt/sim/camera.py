@@ -466,3 +466,12 @@ def scene_camera(
         target=target,
         depth_noise_std=depth_noise_std,
     )
+
+
+def up_vector(eye: tuple[float, float, float], target: tuple[float, float, float]) -> tuple[float, float, float]:
+    """World +z as the image's up, or +x for a camera looking (nearly) straight up or down (+z is degenerate)."""
+    direction = np.asarray(target, dtype=float) - np.asarray(eye, dtype=float)
+    norm = float(np.linalg.norm(direction))
+    if norm > 0 and abs(direction[2]) / norm > 0.99:
+        return (1.0, 0.0, 0.0)
+    return (0.0, 0.0, 1.0)

@@ -92,6 +92,8 @@ class World:
         options: dict | None = None,
         gui: bool = False,
         renderer: str = "tiny",
+        objects: list[dict] | None = None,
+        cameras: list[dict] | None = None,
     ) -> None:
         """Create the client (DIRECT unless ``gui``) and build the scene.
 
@@ -102,6 +104,8 @@ class World:
             options: Scene options (keys of the scene's OPTIONS).
             gui: Open pybullet's GUI instead of DIRECT.
             renderer: Camera renderer, ``"tiny"`` (CPU, default) or ``"egl"`` (plugin loaded before bodies).
+            objects: Objects declared by the scenario, built after the scene (see :mod:`bt.sim.scene_spec`).
+            cameras: World cameras declared by the scenario.
 
         Raises:
             ValueError: Unknown scene, bad rate, bad seed, unknown renderer or a bad option.
@@ -151,6 +155,11 @@ class World:
             p.setTimeStep(self.dt, physicsClientId=self.client)
             self.scene: Scene = SCENES[scene](self, dict(options or {}))
             self.scene.build()
+            if objects or cameras:
+                from bt.sim.declared_scene import add_declared_cameras, add_declared_objects
+
+                add_declared_objects(self, list(objects or []))
+                add_declared_cameras(self, list(cameras or []))
         except BaseException:
             self.close()
             raise

@@ -11,7 +11,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from bt.sim.camera import Camera
+from bt.sim.camera import Camera, up_vector
 from bt.sim.collision import ConfigurationChecker
 from bt.sim.robots.base import Robot
 from bt.sim.robots.config import ArmConfig, RobotConfig, robot_config
@@ -78,7 +78,8 @@ class UrdfRobot(Gripper, Robot):
             else:
                 eye = transform[:3, :3] @ np.asarray(camera.position) + transform[:3, 3]
                 target = transform[:3, :3] @ np.asarray(camera.target) + transform[:3, 3]
-                self.add_camera(camera.name, Camera(self.world, eye=tuple(eye), target=tuple(target), **lens))
+                self.add_camera(camera.name, Camera(self.world, eye=tuple(eye), target=tuple(target),
+                                                    up=up_vector(tuple(eye), tuple(target)), **lens))
 
     # ---------------------------------------------------------------- arm
     def transform_end_effector_to_world(self) -> np.ndarray:
