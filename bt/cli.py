@@ -323,6 +323,32 @@ class _StatusLine:
             sys.stderr.flush()
 
 
+class _Watch:
+    """``--gui`` / ``--speed``: pace sim time at ``speed`` x real time, keep the window's camera on the
+    action, and at the end keep the window open until it is closed (unless ``exit_at_end``)."""
+
+    def __init__(self, speed: float | None, gui: bool, exit_at_end: bool, status: _StatusLine) -> None:
+        self.speed, self.gui, self.exit_at_end, self.status = speed, gui, exit_at_end, status
+        self.start: tuple[float, float] | None = None  # (wall, sim) at the first tick
+
+    def __call__(self, runner: Runner) -> None:
+        if self.gui:
+            runner.world.follow_chase_view()
+        if self.speed is not None:
+            now = time.perf_counter()
+            if self.start is None:
+                self.start = (now, runner.now)
+            ahead = self.start[0] + (runner.now - self.start[1]) / self.speed - now
+            if ahead > 0:
+                time.sleep(ahead)
+        self.status(runner)
+        if self.gui and not self.exit_at_end and runner.finished() and runner.stop_reason is None:
+            self.status.clear()
+            print("the run has ended: close the window to exit (or Ctrl-C)", flush=True)
+            while runner.world.window_open() and runner.stop_reason is None:
+                time.sleep(0.05)
+
+
 def _summary_table(result: RunResult) -> str:
     lines = [f"{'agent':<16} {'root':<8}"]
     for agent, status in result.roots.items():
@@ -377,6 +403,8 @@ def cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_INVALID
     status = _StatusLine(not args.quiet)
+    speed = args.speed if args.speed is not None else (1.0 if args.gui else None)
+    watch = _Watch(speed, args.gui, args.exit_at_end, status)
     runner = Runner(
         loaded,
         seed=args.seed,
@@ -385,7 +413,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         record=args.record,
         snapshot_dir=args.snapshot,
         max_sim_time=args.max_sim_time,
-        on_tick=status,
+        on_tick=watch,
         record_fps=args.fps,
         record_size=args.size,
     )
@@ -589,7 +617,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a scenario, or a tree file (YAML or BT.CPP XML) as agent 'main'")
     p.add_argument("file")
     p.add_argument("--seed", type=_seed, default=None, help="override world.seed")
-    p.add_argument("--gui", action="store_true", help="pybullet GUI (needs a display)")
+    p.add_argument("--gui", action="store_true",
+                   help="pybullet's window (needs a display): real time, chase camera, open until closed")
+    p.add_argument("--speed", type=_positive, default=None, metavar="X",
+                   help="pace the run at X times real time (default 1 with --gui, as fast as it goes without)")
+    p.add_argument("--exit-at-end", action="store_true", help="--gui: close the window when the run ends")
     p.add_argument("--record", metavar="OUT.mp4", help="write a video of the run")
     p.add_argument("--snapshot", metavar="DIR", help="write PNG frames to DIR")
     p.add_argument("--fps", type=_positive, default=15.0, help="frames per sim second for --record/--snapshot")

@@ -135,9 +135,14 @@ class World:
         self._closed = False
         self._ready = False
         self._egl_plugin = -1
+        self.gui = bool(gui)
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         if self.client < 0:
             raise RuntimeError("pybullet could not connect (a GUI may already be open in this process)")
+        if gui:  # the side panes (parameter sliders, camera previews) are empty here: hide them; and draw
+            # nothing while the scene loads (every call waits for a redraw otherwise), until ready()
+            for flag in (p.COV_ENABLE_GUI, p.COV_ENABLE_RENDERING):
+                p.configureDebugVisualizer(flag, 0, physicsClientId=self.client)
         try:
             if renderer == "egl":
                 import pkgutil
@@ -244,6 +249,9 @@ class World:
         if not self._ready:
             self._ready = True
             self.scene.on_robots_added()
+            if self.gui:
+                self.follow_chase_view()
+                p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, physicsClientId=self.client)
 
     # ---------------------------------------------------------------- bodies
     def add_body(self, name: str, body_id: int) -> None:
@@ -413,6 +421,17 @@ class World:
         from bt.sim.recording import SnapshotRecorder
 
         self._recorders.append(SnapshotRecorder(self, directory, fps=fps, size=size, workers=workers))
+
+    def follow_chase_view(self) -> None:
+        """GUI: put the window's camera where the recording's chase camera is (it follows the action)."""
+        if self.gui and p.isConnected(self.client):
+            target, distance, yaw, pitch = self.scene.chase_view()
+            p.resetDebugVisualizerCamera(float(distance), float(yaw), float(pitch), list(map(float, target)),
+                                         physicsClientId=self.client)
+
+    def window_open(self) -> bool:
+        """GUI: True while the window has not been closed."""
+        return self.gui and not self._closed and bool(p.isConnected(self.client))
 
     def log_states_to(self, path: str, *, options: dict, robots: dict[str, dict]) -> None:
         """Log body states after every tick to ``path`` (JSON Lines) for ``bt render``; see ``StateLog``."""
