@@ -55,6 +55,28 @@ XML_SEEDS = [
 """,
 ]
 
+# BT.CPP's own nodes and scripts (bt.nodes): mutated too once they are registered.
+BTCPP_XML_SEED = """<root BTCPP_format="4" main_tree_to_execute="Main">
+  <BehaviorTree ID="Main">
+    <Sequence>
+      <Script code="a := 1; b := 'x' .. 'y'; c := (a &gt; 0) ? 2 : 3"/>
+      <AlwaysSuccess _skipIf="a == 2" _onSuccess="d := c * 2"/>
+      <Precondition if="a &lt; 5" else="FAILURE"><Sleep msec="50"/></Precondition>
+      <RetryUntilSuccessful num_attempts="2"><ScriptCondition code="c == 2"/></RetryUntilSuccessful>
+      <ReactiveFallback><AlwaysFailure/><ForceSuccess><Timeout msec="100"><AlwaysSuccess/></Timeout></ForceSuccess>
+      </ReactiveFallback>
+      <SubTree ID="Sub" _autoremap="true"/>
+    </Sequence>
+  </BehaviorTree>
+  <BehaviorTree ID="Sub"><SetBlackboard value="3" output_key="e"/></BehaviorTree>
+</root>
+"""
+
+
+def xml_seeds(registry) -> list[str]:
+    return [*XML_SEEDS, BTCPP_XML_SEED] if "Script" in registry and "AlwaysSuccess" in registry else XML_SEEDS
+
+
 YAML_SEEDS = [
     """include: []
 main: carry
@@ -81,7 +103,7 @@ trees:
 """,
 ]
 
-_XML_PIECES = ["<", ">", "/>", "</", "=", '"', "'", "&", "&amp;", "&#0;", "&#x110000;", "{", "}", "{=}", ";",
+_XML_PIECES = ["&lt;", "&gt;", ":=", "==", "?", " .. ", "'", "<", ">", "/>", "</", "=", '"', "'", "&", "&amp;", "&#0;", "&#x110000;", "{", "}", "{=}", ";",
                "<!DOCTYPE r>", "<![CDATA[x]]>", "<!--", "-->", "<?xml version='1.0'?>", "\x00", "\ufeff", "é",
                "\udcff", " ID=\"Pause\"", " name=\"a/b\"", " duration=\"-1\"", " memory=\"maybe\"",
                "<SubTree ID=\"Main\"/>", "<include path=\"missing.xml\"/>", "<include path=\"/dev/zero.xml\"/>",
@@ -142,8 +164,9 @@ def _load(path: Path, registry) -> str:
 
 def test_the_seeds_are_valid(tmp_path):
     registry = default_registry()
-    for index, text in enumerate(XML_SEEDS + YAML_SEEDS):
-        path = tmp_path / (f"s{index}.xml" if index < len(XML_SEEDS) else f"s{index}.yaml")
+    seeds = xml_seeds(registry)
+    for index, text in enumerate(seeds + YAML_SEEDS):
+        path = tmp_path / (f"s{index}.xml" if index < len(seeds) else f"s{index}.yaml")
         path.write_text(text, encoding="utf-8")
         assert _load(path, registry) == "ok", text
 
@@ -154,7 +177,7 @@ def test_mutated_tree_files_never_raise_anything_but_located_errors(tmp_path):
     outcomes = {"ok": 0, "error": 0}
     for index in range(MUTANTS):
         as_xml = index % 2 == 0
-        seeds, pieces = (XML_SEEDS, _XML_PIECES) if as_xml else (YAML_SEEDS, _YAML_PIECES)
+        seeds, pieces = (xml_seeds(registry), _XML_PIECES) if as_xml else (YAML_SEEDS, _YAML_PIECES)
         text = mutate(rng.choice(seeds), pieces, rng)
         path = tmp_path / f"m{index}.{'xml' if as_xml else 'yaml'}"
         path.write_bytes(text.encode("utf-8", "surrogatepass"))
