@@ -1,4 +1,7 @@
-"""Generic leaves for authoring and testing trees: waiting, blackboard access, logging, fixed results."""
+"""Generic leaves for authoring and testing trees: waiting, blackboard checks, logging, fixed results.
+
+SetBlackboard is a BehaviorTree.CPP built-in now (bt.nodes), with this module's `key` port kept.
+"""
 
 from __future__ import annotations
 
@@ -80,17 +83,6 @@ class Wait(Leaf, register=False):
         return Status.RUNNING
 
 
-class SetBlackboard(Leaf, register=False):
-    """Write `value` to the key bound to the output port `key`, then SUCCESS."""
-
-    INPUT_PORTS = {"value": PortInformation(object, required=True, description="the value to write")}
-    OUTPUT_PORTS = {"key": PortInformation(object, required=True, description="where to write it ({key})")}
-
-    def update(self) -> Status:
-        self._set_output("key", self.get_input("value"))
-        return Status.SUCCESS
-
-
 class CheckBlackboard(Leaf, register=False):
     """SUCCESS when `value` compares true with `expected`; FAILURE (or RUNNING with wait) otherwise."""
 
@@ -168,4 +160,4 @@ class Running(Leaf, register=False):
         return Status.RUNNING
 
 
-GENERIC_LEAVES: list[type] = [Wait, SetBlackboard, CheckBlackboard, Log, Succeed, Fail, Running]
+GENERIC_LEAVES: list[type] = [Wait, CheckBlackboard, Log, Succeed, Fail, Running]

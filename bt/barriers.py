@@ -22,6 +22,12 @@ ErrorSink = Callable[..., Any]
 """``report(loc, message, path="", hint="", related=())``: records one located error."""
 
 
+RETICKING = {"ReactiveSequence", "ReactiveFallback", "WhileDoElse"}
+"""BT.CPP controls that tick a finished child again from the first one while a later child runs."""
+CONCURRENT = {"Parallel", "Parallel.btcpp", "ParallelAll"}
+"""Controls whose children run side by side (a barrier order inside them is no order)."""
+
+
 def check_rearming(root: NodeSpec, report: ErrorSink) -> None:
     """A Sync that finished must not be ticked again from the start by an ancestor, or it re-arms.
 
@@ -33,6 +39,9 @@ def check_rearming(root: NodeSpec, report: ErrorSink) -> None:
         if node.tag == "Sync" and rearming is not None:
             if rearming.tag == "Parallel":
                 why, hint = "a Parallel without 'synchronise: true' re-ticks it", "set synchronise: true"
+            elif rearming.tag in RETICKING:
+                why = f"a {rearming.tag} re-ticks its children from the first on every tick"
+                hint = "make the Sync (or its branch) the last child, or use a Sequence"
             else:
                 why = f"a {rearming.tag} with 'memory: false' re-ticks it while a later child runs"
                 hint = "use memory: true, or make the Sync (or its branch) the last child"
@@ -43,6 +52,8 @@ def check_rearming(root: NodeSpec, report: ErrorSink) -> None:
             if node.tag in ("Sequence", "Selector") and node.params.get("memory") is False:
                 if index < len(node.children) - 1:
                     culprit = culprit or node
+            elif node.tag in RETICKING and index < len(node.children) - 1:
+                culprit = culprit or node
             elif node.tag == "Parallel" and not node.params.get("synchronise") and \
                     node.params.get("policy") != "success_on_one":
                 culprit = culprit or node
@@ -187,8 +198,9 @@ def barrier_order(root: NodeSpec) -> dict[tuple[str, str], tuple[NodeSpec, NodeS
                     pairs.setdefault((a, b), (p, q))
 
     def visit(node: NodeSpec) -> list[NodeSpec]:
-        inner = [s for child in node.children for s in visit(child)] if node.tag == "Parallel" else []
-        if node.tag == "Parallel":
+        concurrent = node.tag in CONCURRENT
+        inner = [s for child in node.children for s in visit(child)] if concurrent else []
+        if concurrent:
             return inner
         if node.tag == "Sync":
             below = visit(node.children[0]) if node.children else []

@@ -20,6 +20,8 @@ from py_trees.common import Status
 
 from bt import decorators as sim_decorators
 from bt.catalog import OneShotPolicy, ParallelPolicy, StatusName
+from bt.nodes.conditions import attach as attach_conditions
+from bt.nodes.factory import build_btcpp
 from bt.spec import AgentSpec, Const, NodeSpec, Ref
 from bt.sync import Sync
 
@@ -64,7 +66,8 @@ def build_agent(agent: AgentSpec, barriers: dict[str, tuple[frozenset[str], Any]
     """
     builder = _Builder(agent.name, barriers or {})
     root = builder.node(agent.root)
-    built = BuiltTree(agent.name, root, builder.paths, builder.nodes, builder.leaves, builder.constants)
+    built = BuiltTree(agent.name, root, builder.paths, builder.nodes, builder.leaves, builder.constants,
+                      errors=builder.errors)
     for path, node in builder.leaves:
         _guard(node, path, built.errors, built.started)
     return built
@@ -78,12 +81,17 @@ class _Builder:
         self.nodes: list[tuple[str, py_trees.behaviour.Behaviour]] = []
         self.leaves: list[tuple[str, py_trees.behaviour.Behaviour]] = []
         self.constants: dict[str, Any] = {}
+        self.errors: list[dict[str, Any]] = []
 
     def node(self, spec: NodeSpec) -> py_trees.behaviour.Behaviour:
         index = len(self.nodes)
         self.nodes.append((spec.path, None))  # type: ignore[arg-type]  # placeholder keeps pre-order
         children = [self.node(child) for child in spec.children]
         built = self._make(spec, children)
+        if spec.kind != "leaf" or spec.conditions:
+            built.error_sink = self.errors  # runtime errors of control nodes and conditions go to the trace
+            built.node_path = spec.path
+        attach_conditions(built, spec.conditions)
         self.nodes[index] = (spec.path, built)
         self.paths[id(built)] = spec.path
         return built
@@ -93,6 +101,9 @@ class _Builder:
         name = spec.label
         if spec.kind == "leaf":
             return self._leaf(spec)
+        btcpp = build_btcpp(spec.tag, name, params, children, params.get("_enums"))
+        if btcpp is not None:
+            return btcpp
         if spec.tag == "Sequence":
             return py_trees.composites.Sequence(name=name, memory=params["memory"], children=children)
         if spec.tag == "Selector":

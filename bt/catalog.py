@@ -58,6 +58,7 @@ class Param:
     doc: str = ""
     minimum: float | None = None  # smallest valid number (inclusive), checked at load time
     also: tuple[Any, ...] = ()  # values valid besides those >= minimum (e.g. -1 for "for ever")
+    runtime: bool = False  # a {key} is allowed too, and read from the blackboard when the node ticks
 
     @property
     def required(self) -> bool:
@@ -200,3 +201,136 @@ _add(
 )
 
 STRUCTURAL_KEYS = {"composite": "children", "decorator": "child"}
+
+
+# ---------------------------------------------------------------------------------------------------------
+# BehaviorTree.CPP v4 built-in control nodes (src/bt_factory.cpp), by their own names and ports
+# ---------------------------------------------------------------------------------------------------------
+
+
+class NodeStatus(str, enum.Enum):
+    """A BehaviorTree.CPP status by name (SKIPPED: the node did not run; see docs/trees.md)."""
+
+    SUCCESS = "SUCCESS"
+    FAILURE = "FAILURE"
+    RUNNING = "RUNNING"
+    SKIPPED = "SKIPPED"
+
+
+def _script_text() -> Any:
+    from bt.script import ScriptText
+
+    return ScriptText
+
+
+BTCPP_VARIANTS: dict[str, ControlDef] = {}
+"""BT.CPP's meaning of a tag that also has a py_trees meaning in :data:`CONTROL` (Sequence, Fallback,
+Parallel, Repeat, Timeout, Delay). A node is read the BT.CPP way unless it gives a py_trees-only parameter
+(:data:`LEGACY_PARAMS`)."""
+
+LEGACY_PARAMS: dict[str, set[str]] = {
+    "Sequence": {"memory"},
+    "Fallback": {"memory"},
+    "Parallel": {"policy", "synchronise", "selected"},
+    "Repeat": {"num_success"},
+    "Timeout": {"duration"},
+    "Delay": {"duration"},
+}
+
+
+def _btcpp(definition: ControlDef, overload: bool = False) -> None:
+    if overload:
+        BTCPP_VARIANTS[definition.tag] = definition
+    else:
+        CONTROL[definition.tag] = definition
+
+
+def control_for(tag: str, given: set[str] | frozenset[str]) -> ControlDef | None:
+    """The control node a tag names, given the parameter names the node uses (None: not a control tag)."""
+    variant = BTCPP_VARIANTS.get(tag)
+    if variant is not None and not (given & LEGACY_PARAMS[tag]):
+        return variant
+    return CONTROL.get(tag)
+
+
+def all_controls() -> list[ControlDef]:
+    """Every control node definition (the BT.CPP variants of overloaded tags included)."""
+    return [*CONTROL.values(), *BTCPP_VARIANTS.values()]
+
+
+_btcpp(ControlDef("Sequence", "composite", "BT.CPP Sequence: tick children in order, resume at the running "
+                  "child, restart from the first after a failure; SKIPPED children are passed over.",
+                  canonical="Sequence.btcpp"), overload=True)
+_btcpp(ControlDef("SequenceWithMemory", "composite", "BT.CPP: like Sequence, but after a failure it resumes at "
+                  "the child that failed (already succeeded children are not ticked again)."))
+_btcpp(ControlDef("ReactiveSequence", "composite", "BT.CPP: tick every child from the first on each tick; a "
+                  "failure halts the running child (conditions guarding an action)."))
+_btcpp(ControlDef("Fallback", "composite", "BT.CPP Fallback: tick children in order until one does not fail, "
+                  "resuming at the running child.", canonical="Fallback.btcpp"), overload=True)
+_btcpp(ControlDef("ReactiveFallback", "composite", "BT.CPP: tick children from the first on each tick until one "
+                  "does not fail; a success halts the running child."))
+_btcpp(ControlDef(
+    "Parallel", "composite", "BT.CPP Parallel: tick all running children; SUCCESS once success_count children "
+    "succeeded, FAILURE once failure_count failed (negative counts: from the number of children, -1 = all).",
+    {"success_count": Param(int, -1, "children that must succeed; negative: children + 1 + count"),
+     "failure_count": Param(int, 1, "children whose failure fails the node; negative: children + 1 + count")},
+    canonical="Parallel.btcpp"), overload=True)
+_btcpp(ControlDef(
+    "ParallelAll", "composite", "BT.CPP: run every child to completion; FAILURE when at least max_failures "
+    "failed, else SUCCESS.",
+    {"max_failures": Param(int, 1, "failures that make the node fail; negative: children + 1 + count")}))
+_btcpp(ControlDef("IfThenElse", "composite", "BT.CPP: 2 or 3 children; if the first succeeds tick the second, "
+                  "else the third (or FAIL with two children)."))
+_btcpp(ControlDef("WhileDoElse", "composite", "BT.CPP: 2 or 3 children; the first is re-ticked every tick: while "
+                  "it succeeds tick the second, else the third (halting the other branch)."))
+for _cases in range(2, 7):
+    _btcpp(ControlDef(
+        f"Switch{_cases}", "composite",
+        f"BT.CPP: tick the child whose case_N equals `variable` ({_cases} cases + a default last child).",
+        {"variable": Param(str, REQUIRED, "the value to switch on (usually a {key})", runtime=True),
+         **{f"case_{i}": Param(str, REQUIRED, f"the value selecting child {i}", runtime=True)
+            for i in range(1, _cases + 1)}}))
+_btcpp(ControlDef("ForceSuccess", "decorator", "BT.CPP: SUCCESS when the child completes (RUNNING and SKIPPED "
+                  "pass through)."))
+_btcpp(ControlDef("ForceFailure", "decorator", "BT.CPP: FAILURE when the child completes (RUNNING and SKIPPED "
+                  "pass through)."))
+_btcpp(ControlDef(
+    "Repeat", "decorator", "BT.CPP Repeat: run the child num_cycles times (in one tick when it succeeds at "
+    "once); a failure fails the node.",
+    {"num_cycles": Param(int, REQUIRED, "repetitions; -1 repeats for ever", minimum=0, also=(-1,))},
+    canonical="Repeat.btcpp"), overload=True)
+_btcpp(ControlDef(
+    "RetryUntilSuccessful", "decorator", "BT.CPP: re-run a failed child up to num_attempts runs in all.",
+    {"num_attempts": Param(int, REQUIRED, "runs in all; -1 retries for ever", minimum=0, also=(-1,))}))
+_btcpp(ControlDef("KeepRunningUntilFailure", "decorator", "BT.CPP: RUNNING while the child succeeds (it is "
+                  "restarted), FAILURE when it fails."))
+_btcpp(ControlDef(
+    "RunOnce", "decorator", "BT.CPP: run the child to completion once; afterwards SKIPPED (then_skip) or its "
+    "first result.",
+    {"then_skip": Param(bool, True, "true: SKIPPED after the first run; false: the first run's status")}))
+_btcpp(ControlDef(
+    "Precondition", "decorator", "BT.CPP: tick the child when the script `if` is true (checked until the child "
+    "starts), else return `else`.",
+    {"if": Param(_script_text(), REQUIRED, "a script, e.g. \"battery > 0.2\""),
+     "else": Param(NodeStatus, NodeStatus.FAILURE, "status when the condition is false")}))
+_btcpp(ControlDef(
+    "Timeout", "decorator", "BT.CPP Timeout: halt the child and FAIL when it runs longer than msec sim "
+    "milliseconds (0: no limit).",
+    {"msec": Param(int, REQUIRED, "sim milliseconds", minimum=0)}, canonical="Timeout.btcpp"), overload=True)
+_btcpp(ControlDef(
+    "Delay", "decorator", "BT.CPP Delay: RUNNING for delay_msec sim milliseconds, then tick the child.",
+    {"delay_msec": Param(int, REQUIRED, "sim milliseconds", minimum=0)}, canonical="Delay.btcpp"), overload=True)
+for _loop, _item in (("LoopInt", int), ("LoopDouble", float), ("LoopString", str), ("LoopBool", bool)):
+    _btcpp(ControlDef(
+        _loop, "decorator",
+        f"BT.CPP: pop each {_item.__name__} of `queue` into `value` and tick the child with it, until the queue "
+        "is empty or the child fails.",
+        {"queue": Param(list[_item] | str, REQUIRED, "a {key} (a list is copied, a deque is popped in place) "
+                        "or a literal list ('1;2;3' or [1, 2, 3])", runtime=True),
+         "value": Param(Reference, None, "the {key} each item is written to"),
+         "if_empty": Param(NodeStatus, NodeStatus.SUCCESS, "status when the queue is empty at the start")}))
+
+PRE_CONDITIONS = ("_failureIf", "_successIf", "_skipIf", "_while")
+"""Scripts any node accepts, checked before it ticks (BT.CPP's order)."""
+POST_CONDITIONS = ("_onSuccess", "_onFailure", "_onHalted", "_post")
+"""Scripts any node accepts, run after it completes or is halted."""

@@ -25,10 +25,24 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bt.barriers import check_barriers, check_rearming
-from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, ParallelPolicy, Param, Reference
+from bt.catalog import (
+    BTCPP_VARIANTS,
+    CONTROL,
+    LEGACY_PARAMS,
+    POST_CONDITIONS,
+    PRE_CONDITIONS,
+    STRUCTURAL_KEYS,
+    ControlDef,
+    ParallelPolicy,
+    Param,
+    Reference,
+    control_for,
+)
 from bt.errors import Location, SpecError, SpecErrors, suggestion
 from bt.overrides import apply_overrides
 from bt.registry import LeafInfo, Registry
+from bt.script import Constant, Program, ScriptError, compile_script, script_names
+from bt.script.enums import script_enums
 from bt.sync import SyncMode
 from bt.types import ConversionError, convert, type_name
 from bt.xmlsrc import XML_SUFFIXES, is_xml_path, load_xml_file
@@ -76,6 +90,7 @@ class NodeSpec:
     children: list[NodeSpec] = field(default_factory=list)
     leaf: LeafInfo | None = None
     namespace: str = "/"
+    conditions: dict[str, Program] = field(default_factory=dict)  # _skipIf, _onSuccess, ... compiled
 
     def walk(self):
         """Pre-order iteration over this node and its descendants."""
@@ -163,6 +178,7 @@ class _Scope:
     remap: dict[str, Binding]
     library: TreeLibrary
     subtree_stack: tuple[str, ...] = ()
+    autoremap: _Scope | None = None  # a SubTree with _autoremap: keys it does not remap resolve here
 
 
 class Loader:
@@ -605,10 +621,10 @@ class Loader:
         tag, loc, body = parsed
         attrs: dict[str, Y] = dict(body.value) if body is not None else {}
         key_locs = body.key_locs if body is not None else {}
-        control = CONTROL.get(tag)
+        control = control_for(tag, set(attrs))
         leaf = self.registry[tag] if tag in self.registry else None
         if control is None and leaf is None:
-            tags = set(CONTROL) | set(self.registry.tags())
+            tags = set(CONTROL) | set(BTCPP_VARIANTS) | set(self.registry.tags())
             self._err(loc, f"unknown node type '{tag}'", f"{parent_path}/{tag}", suggestion(tag, tags))
             return None
         name = None
@@ -632,12 +648,18 @@ class Loader:
         if siblings[label] > 1:
             label = f"{label}#{siblings[label]}"
         path = f"{parent_path}/{label}"
+        conditions = self._conditions(attrs, path, scope)
         if leaf is not None and control is None:
-            return self._leaf(leaf, tag, attrs, key_locs, loc, label, path, scope)
-        assert control is not None
-        if control.kind == "subtree":
-            return self._subtree(control, attrs, key_locs, loc, label, path, scope)
-        return self._control(control, attrs, key_locs, loc, label, path, scope)
+            spec = self._leaf(leaf, tag, attrs, key_locs, loc, label, path, scope)
+        else:
+            assert control is not None
+            if control.kind == "subtree":
+                spec = self._subtree(control, attrs, key_locs, loc, label, path, scope)
+            else:
+                spec = self._control(control, attrs, key_locs, loc, label, path, scope)
+        if spec is not None:
+            spec.conditions = conditions
+        return spec
 
     def _control(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
                  label: str, path: str, scope: _Scope) -> NodeSpec | None:
@@ -700,6 +722,7 @@ class Loader:
             spec.params["mode"] = SyncMode(spec.params["mode"])
         if control.tag == "Sync" and isinstance(spec.params.get("barrier"), str) and not spec.params["barrier"].strip():
             self._err(key_locs.get("barrier", loc), "the barrier name is empty", path)
+        self._check_btcpp_control(spec, key_locs, loc)
         return spec
 
     def _params(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
@@ -708,11 +731,22 @@ class Loader:
         for key, value_y in attrs.items():
             if key not in control.params:
                 valid = set(control.params) | {"name", STRUCTURAL_KEYS.get(control.kind, "")}
+                valid |= LEGACY_PARAMS.get(control.tag, set()) if control.tag in BTCPP_VARIANTS else set()
                 self._err(key_locs[key], f"unknown parameter '{key}' for '{control.tag}'", path,
                           suggestion(key, valid - {""}))
                 continue
             param = control.params[key]
             raw = value_y.plain()
+            if param.type is Program:
+                program = self._script(value_y, path, scope)
+                if program is not None:
+                    params[key] = program
+                continue
+            if param.runtime and isinstance(raw, str) and raw.startswith("{"):
+                binding = self._reference(raw, value_y.loc, path, scope)
+                if binding is not None:
+                    params[key] = binding
+                continue
             if param.type is Reference:
                 binding = self._reference(raw, value_y.loc, path, scope, want_ref=True)
                 if binding is not None:
@@ -750,6 +784,7 @@ class Loader:
               label: str, path: str, scope: _Scope) -> NodeSpec:
         spec = NodeSpec(tag, "leaf", label, path, loc, leaf=leaf, namespace=scope.namespace)
         inputs, outputs, inouts = leaf.inputs, leaf.outputs, leaf.inouts
+        attrs, key_locs = self._btcpp_leaf_ports(leaf, attrs, key_locs, loc, path, scope)
         for key, value_y in attrs.items():
             if key not in inputs and key not in outputs and key not in inouts:
                 valid = set(inputs) | set(outputs) | set(inouts) | {"name"}
@@ -767,6 +802,11 @@ class Loader:
                     spec.ports[key] = binding
                 continue
             port_type = inputs[key].data_type
+            if port_type is Program:
+                program = self._script(value_y, path, scope)
+                if program is not None:
+                    spec.ports[key] = Const(program)
+                continue
             if is_ref:
                 binding = self._reference(raw, value_y.loc, path, scope)
                 if binding is None:
@@ -813,10 +853,13 @@ class Loader:
                 return bound
             rest = key[len(head):]
             return Ref(bound.key + rest)
+        if scope.autoremap is not None:
+            return self._reference(raw, loc, path, scope.autoremap, want_ref)
         return Ref(f"{scope.namespace}/{key}")
 
     def _subtree(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
                  label: str, path: str, scope: _Scope) -> NodeSpec | None:
+        attrs, autoremap = self._btcpp_subtree_attrs(attrs, key_locs, path)
         for key in attrs:
             if key not in control.params:
                 self._err(key_locs[key], f"unknown parameter '{key}' for 'SubTree'", path,
@@ -861,13 +904,161 @@ class Loader:
                       "give one of them a distinct 'name'", related=[(other_loc, f"{other_path} uses {namespace}")])
             return None
         self._subtree_scopes[namespace] = (loc, path)
-        inner_scope = _Scope(scope.agent, namespace, remap, scope.library, (*scope.subtree_stack, tree_id))
+        inner_scope = _Scope(scope.agent, namespace, remap, scope.library, (*scope.subtree_stack, tree_id),
+                             autoremap=scope if autoremap else None)
         spec = NodeSpec("SubTree", "subtree", label, path, loc, {"id": tree_id}, namespace=scope.namespace)
         child = self._node(tree.node, inner_scope, path, Counter())
         if child is None:
             return None
         spec.children.append(child)
         return spec
+
+    # -- BehaviorTree.CPP: scripts, pre/post conditions, built-in node rules ------------------------------
+    def _enums(self) -> dict[str, int]:
+        if not hasattr(self, "_enum_names"):
+            self._enum_names = script_enums(self.registry)
+        return self._enum_names
+
+    def _conditions(self, attrs: dict[str, Y], path: str, scope: _Scope) -> dict[str, Program]:
+        """Take the pre/post-condition scripts (``_skipIf``, ``_onSuccess``, ...) out of a node's attributes."""
+        found: dict[str, Program] = {}
+        for key in (*PRE_CONDITIONS, *POST_CONDITIONS):
+            value_y = attrs.pop(key, None)
+            if value_y is not None:
+                program = self._script(value_y, path, scope)
+                if program is not None:
+                    found[key] = program
+        return found
+
+    def _script(self, y: Y, path: str, scope: _Scope) -> Program | None:
+        """Compile a script at load time; a syntax error is located inside the script text."""
+        text = y.value
+        if isinstance(text, bool):
+            text = "true" if text else "false"
+        elif isinstance(text, (int, float)):
+            text = str(text)
+        if not isinstance(text, str):
+            self._err(y.loc, "a script is a string, e.g. \"battery < 0.2\"", path)
+            return None
+
+        def resolve(name: str, write: bool) -> str | Constant:
+            return self._script_name(name, write, scope)
+
+        try:
+            return compile_script(text, resolve, self._enums())
+        except ScriptError as exc:
+            self._err(_script_location(y, exc.line, exc.column), f"script {text!r}: {exc.message}", path)
+            return None
+
+    def _script_name(self, name: str, write: bool, scope: _Scope) -> str | Constant:
+        if name.startswith("@"):
+            return f"/{scope.agent}/{name[1:]}"
+        head = name
+        while True:
+            if head in scope.remap:
+                bound = scope.remap[head]
+                if isinstance(bound, Const):
+                    if write:
+                        raise ScriptError(f"'{name}' is remapped to a literal by the SubTree and cannot be written")
+                    return Constant(bound.value)
+                return bound.key
+            if scope.autoremap is None:
+                return f"{scope.namespace}/{name}"
+            scope = scope.autoremap
+
+    def _btcpp_leaf_ports(self, leaf: LeafInfo, attrs: dict[str, Y], key_locs: dict[str, Location],
+                          loc: Location, path: str, scope: _Scope) -> tuple[dict[str, Y], dict[str, Location]]:
+        """Bare key names of built-in leaves (``output_key: goal``), and ports of which one is needed."""
+        bare: tuple[str, ...] = getattr(leaf.cls, "BARE_KEY_PORTS", ())
+        one_of: tuple[str, ...] = getattr(leaf.cls, "ONE_OF", ())
+        if one_of:
+            given = [port for port in one_of if port in attrs]
+            if not given:
+                self._err(loc, f"'{leaf.tag}' needs '{one_of[0]}' (a key name)", path)
+            elif len(given) > 1:
+                self._err(key_locs[given[1]], f"give one of {', '.join(repr(p) for p in given)}, not both", path)
+        if not bare:
+            return attrs, key_locs
+        attrs = dict(attrs)
+        for port in bare:
+            value_y = attrs.get(port)
+            if value_y is None:
+                if port in leaf.outputs and leaf.outputs[port].required:
+                    self._err(loc, f"'{leaf.tag}' needs '{port}' (a key name)", path)
+                continue
+            raw = value_y.value
+            if isinstance(raw, str) and not raw.startswith("{") and _KEY_RE.match(raw.lstrip("@")):
+                key = f"/{scope.agent}/{raw[1:]}" if raw.startswith("@") else raw  # @: the root blackboard
+                attrs[port] = Y("{" + key + "}", value_y.loc, style=value_y.style)
+        return attrs, key_locs
+
+    def _btcpp_subtree_attrs(self, attrs: dict[str, Y], key_locs: dict[str, Location],
+                             path: str) -> tuple[dict[str, Y], bool]:
+        """BT.CPP's SubTree form: ``ID``, ports remapped as attributes (``inner: "{outer}"``), ``_autoremap``."""
+        attrs = dict(attrs)
+        autoremap = False
+        auto_y = attrs.pop("_autoremap", None)
+        if auto_y is not None:
+            raw = auto_y.value
+            if isinstance(raw, str) and raw in ("true", "false"):
+                raw = raw == "true"
+            if not isinstance(raw, bool):
+                self._err(auto_y.loc, "'_autoremap' is true or false", path)
+            else:
+                autoremap = raw
+        if "ID" in attrs:
+            if "id" in attrs:
+                self._err(key_locs["ID"], "give 'id' or 'ID', not both", path)
+            attrs["id"] = attrs.pop("ID")
+            key_locs["id"] = key_locs.get("ID", attrs["id"].loc)
+        extra = {k: v for k, v in attrs.items() if k not in ("id", "remap")}
+        if extra:
+            remap_y = attrs.get("remap")
+            merged = dict(remap_y.value) if remap_y is not None and remap_y.is_map else {}
+            merged_locs = dict(remap_y.key_locs) if remap_y is not None and remap_y.is_map else {}
+            for key, value_y in extra.items():
+                if key in merged:
+                    self._err(key_locs[key], f"'{key}' is remapped twice (here and in 'remap')", path)
+                merged[key] = value_y
+                merged_locs[key] = key_locs[key]
+                del attrs[key]
+            first = next(iter(extra.values()))
+            attrs["remap"] = Y(merged, remap_y.loc if remap_y is not None else first.loc, merged_locs)
+        return attrs, autoremap
+
+    def _check_btcpp_control(self, spec: NodeSpec, key_locs: dict[str, Location], loc: Location) -> None:
+        """The rules BT.CPP enforces when it builds or first ticks a built-in control node."""
+        tag, count, path = spec.tag, len(spec.children), spec.path
+        if tag in ("IfThenElse", "WhileDoElse") and count not in (2, 3):
+            self._err(loc, f"'{tag}' takes 2 or 3 children (condition, then, optional else), got {count}", path)
+        if tag.startswith("Switch") and tag[6:].isdigit():
+            spec.params["_enums"] = self._enums()
+            cases = int(tag[6:])
+            if count != cases + 1:
+                self._err(loc, f"'{tag}' takes {cases + 1} children ({cases} cases and the default), got {count}",
+                          path)
+        if tag == "Parallel.btcpp":
+            for key in ("success_count", "failure_count"):
+                value = spec.params.get(key)
+                if isinstance(value, int) and value >= 0 and value > count:
+                    self._err(key_locs.get(key, loc), f"'{key}' is {value} but the Parallel has {count} children: "
+                              f"it could never {'succeed' if key == 'success_count' else 'fail'}", path)
+        if tag == "ParallelAll":
+            value = spec.params.get("max_failures")
+            if isinstance(value, int) and value > count:
+                self._err(key_locs.get("max_failures", loc), f"'max_failures' is {value} but the ParallelAll has "
+                          f"{count} children: it could never fail", path)
+
+def _script_location(y: Y, line: int, column: int) -> Location:
+    """Where a script's (line, column) is in the file: the scalar's place plus the offset inside it."""
+    loc = y.loc
+    if loc.line <= 0:
+        return loc
+    if y.style in ("|", ">"):
+        return Location(loc.file, loc.line + line, column)
+    if line == 1:
+        return Location(loc.file, loc.line, loc.col + (1 if y.style in ("'", '"') else 0) + column - 1)
+    return Location(loc.file, loc.line + line - 1, column)
 
 
 def _relative_keys(y: Y) -> set[str]:
@@ -886,6 +1077,23 @@ def _relative_keys(y: Y) -> set[str]:
             if key and not key.startswith("/"):
                 found.add(key.split("/")[0])
 
+    def visit_scripts(node: Y, key: str = "") -> None:
+        # Scripts name keys without braces: _skipIf, Script's code, Precondition's if, SetBlackboard's output_key.
+        if node.is_map:
+            for name, value in node.value.items():
+                visit_scripts(value, name)
+        elif node.is_seq:
+            for value in node.value:
+                visit_scripts(value)
+        elif isinstance(node.value, str) and key in _SCRIPT_KEYS:
+            found.update(script_names(node.value))
+        elif isinstance(node.value, str) and key in ("output_key", "key") and _KEY_RE.match(node.value):
+            if not node.value.startswith("/"):
+                found.add(node.value.split("/")[0])
+
     visit(y)
+    visit_scripts(y)
     return found
 
+
+_SCRIPT_KEYS = {*PRE_CONDITIONS, *POST_CONDITIONS, "code", "if"}

@@ -43,6 +43,7 @@ class Y:
     value: Any
     loc: Location
     key_locs: dict[str, Location] = field(default_factory=dict)
+    style: str | None = None  # a scalar's YAML style: None (plain), "'", '"', "|" or ">"
 
     @property
     def is_map(self) -> bool:
@@ -252,4 +253,4 @@ def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError
     except yaml.YAMLError as exc:
         errors.append(SpecError(loc, f"invalid value: {exc}"))
         value = None
-    return Y(value, loc)
+    return Y(value, loc, style=getattr(node, "style", None))

@@ -1,9 +1,9 @@
-# memory is never implicit: py_trees and BT.CPP disagree on the default.
-# expect: 8:7 'Sequence' needs 'memory'
-# path: composite_without_memory/outer/Sequence
+# memory is never implicit for py_trees' Selector (a Sequence or Fallback without memory is BT.CPP's).
+# expect: 8:7 'Selector' needs 'memory'
+# path: composite_without_memory/outer/Selector
 Sequence:
   name: outer
   memory: true
   children:
-    - Sequence:
+    - Selector:
         children: [Succeed]

@@ -1,4 +1,4 @@
-# A misspelled parameter of a composite (and so its required 'memory' is missing too).
+# A misspelled parameter of a composite (read as a BT.CPP Sequence, which takes no parameters).
 # expect: 7:3 unknown parameter 'memroy' for 'Sequence'
 # path: misspelled_control_param/seq
 # hint: did you mean 'memory'

@@ -1,0 +1,16 @@
+"""BT.CPP's AlwaysFailure."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, PortInformation
+
+
+class AlwaysFailure(BehaviourWithPorts, register=False):
+    """Return FAILURE."""
+
+    INPUT_PORTS: dict[str, PortInformation] = {}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        return Status.FAILURE

@@ -1,0 +1,16 @@
+"""BT.CPP's AlwaysSuccess."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, PortInformation
+
+
+class AlwaysSuccess(BehaviourWithPorts, register=False):
+    """Return SUCCESS."""
+
+    INPUT_PORTS: dict[str, PortInformation] = {}
+    OUTPUT_PORTS: dict[str, PortInformation] = {}
+
+    def update(self) -> Status:
+        return Status.SUCCESS

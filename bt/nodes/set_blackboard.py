@@ -1,0 +1,37 @@
+"""BT.CPP's SetBlackboard (with this project's earlier ``key`` port too)."""
+
+from __future__ import annotations
+
+from py_trees.common import Status
+from py_trees.ports import BehaviourWithPorts, PortInformation
+
+from bt.nodes._base import _STORAGE, write
+from bt.script.values import is_number, string_to_number
+
+
+class SetBlackboard(BehaviourWithPorts, register=False):
+    """Write `value` (a literal or a {key} to copy) to `output_key` (or `key`), then SUCCESS.
+
+    `output_key` may name the entry bare (``output_key: goal``) as in BT.CPP, or as ``{goal}``; `key` (a
+    ``{key}``) is the port's earlier name here. A string written over a number becomes a number, as BT.CPP
+    converts a string to the type of an existing entry.
+    """
+
+    INPUT_PORTS = {"value": PortInformation(object, required=True, description="the value to write")}
+    OUTPUT_PORTS = {
+        "output_key": PortInformation(object, required=False, description="where to write it (a key name)"),
+        "key": PortInformation(object, required=False, description="where to write it ({key}; earlier name)"),
+    }
+    BARE_KEY_PORTS = ("output_key",)
+    ONE_OF = ("output_key", "key")
+
+    def update(self) -> Status:
+        target = self._get_blackboard_key("output_key")
+        if target == self._default_port_storage_key("output_key"):  # output_key not bound: key is
+            target = self._get_blackboard_key("key")
+        value = self.get_input("value")
+        old = _STORAGE.get(target)
+        if isinstance(value, str) and is_number(old) and not isinstance(old, bool):
+            value = string_to_number(value, {})
+        write(target, value)
+        return Status.SUCCESS
