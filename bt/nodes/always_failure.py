@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
+
+from bt.ports import Leaf
 
 
-class AlwaysFailure(BehaviourWithPorts, register=False):
+class AlwaysFailure(Leaf, register=False):
     """Return FAILURE."""
 
     INPUT_PORTS: dict[str, PortInformation] = {}

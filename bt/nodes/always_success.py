@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
+
+from bt.ports import Leaf
 
 
-class AlwaysSuccess(BehaviourWithPorts, register=False):
+class AlwaysSuccess(Leaf, register=False):
     """Return SUCCESS."""
 
     INPUT_PORTS: dict[str, PortInformation] = {}

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
 
 from bt.nodes._base import _STORAGE, write
+from bt.ports import Leaf
 from bt.script.values import is_number, string_to_number
 
 
-class SetBlackboard(BehaviourWithPorts, register=False):
+class SetBlackboard(Leaf, register=False):
     """Write `value` (a literal or a {key} to copy) to `output_key` (or `key`), then SUCCESS.
 
     `output_key` may name the entry bare (``output_key: goal``) as in BT.CPP, or as ``{goal}``; `key` (a

@@ -5,12 +5,14 @@ from __future__ import annotations
 from typing import Any
 
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
 
 from bt.clock import SimClock
+from bt.context import LeafContext
+from bt.ports import Leaf
 
 
-class Sleep(BehaviourWithPorts, register=False):
+class Sleep(Leaf, register=False):
     """RUNNING for `msec` sim milliseconds, then SUCCESS (0: SUCCESS at once)."""
 
     INPUT_PORTS = {"msec": PortInformation(int, required=True, description="sim milliseconds")}
@@ -21,11 +23,10 @@ class Sleep(BehaviourWithPorts, register=False):
         self.clock: SimClock | None = None
         self.until = 0.0
 
-    def setup(self, **kwargs: Any) -> None:
-        clock = kwargs.get("clock")
-        if not isinstance(clock, SimClock):
-            raise RuntimeError(f"{self.name}: needs the runner's sim clock (setup(clock=SimClock))")
-        self.clock = clock
+    def setup(self, context: LeafContext | None = None, **kwargs: Any) -> None:
+        if context is None:
+            raise RuntimeError(f"{self.name}: needs the run's context (setup(context=LeafContext))")
+        self.clock = context.need("clock")
 
     def initialise(self) -> None:
         assert self.clock is not None

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import py_trees
 from py_trees.common import Status
-from py_trees.ports import BehaviourWithPorts, PortInformation
+from py_trees.ports import PortInformation
+
+from bt.ports import Leaf
 
 
-class UnsetBlackboard(BehaviourWithPorts, register=False):
+class UnsetBlackboard(Leaf, register=False):
     """Remove the entry `key` (a key name, or a {key}) from the blackboard, then SUCCESS."""
 
     INPUT_PORTS: dict[str, PortInformation] = {}
