@@ -1,7 +1,9 @@
 """Per-node tick cost: our runner against bare ``py_trees.trees.BehaviourTree.tick()``.
 
 Two shapes, every node ticked on every tick (non-memory Sequences whose last leaf keeps running):
-a Sequence of 100 leaves and a complete binary tree of 2047 nodes. The baseline is the same shape built
+a Sequence of 100 leaves and a complete binary tree of 2047 nodes, each written once with py_trees' nodes
+(Sequence memory false, Succeed) and once with BehaviorTree.CPP's built-ins (ReactiveSequence,
+AlwaysSuccess: bt.nodes), against the same bare py_trees tree. The baseline is the same shape built
 from py_trees' own ``Success``/``Running`` behaviours and ticked by ``BehaviourTree.tick()``. Ours is the
 same shape written as a tree file, loaded, validated and built by ``bt``, ticked by :class:`bt.runner.Runner`
 in ``world: none`` with the trace off and on. All in one run; medians of several rounds; ratios printed.
@@ -43,20 +45,22 @@ def bare_binary(depth: int, path: str = "r") -> py_trees.behaviour.Behaviour:
     )
 
 
-def yaml_sequence(n: int) -> dict:
-    children = ["Succeed"] * (n - 1) + ["Running"]
+def _composite(btcpp: bool, children: list) -> dict:
+    # BT.CPP's ReactiveSequence has the semantics of py_trees' Sequence(memory=False): every child each tick.
+    if btcpp:
+        return {"ReactiveSequence": {"children": children}}
     return {"Sequence": {"memory": False, "children": children}}
 
 
-def yaml_binary(depth: int, path: str = "r") -> dict | str:
+def yaml_sequence(n: int, btcpp: bool = False) -> dict:
+    children = ["AlwaysSuccess" if btcpp else "Succeed"] * (n - 1) + ["Running"]
+    return _composite(btcpp, children)
+
+
+def yaml_binary(depth: int, path: str = "r", btcpp: bool = False) -> dict | str:
     if depth == 0:
-        return "Running" if set(path[1:]) <= {"1"} else "Succeed"
-    return {
-        "Sequence": {
-            "memory": False,
-            "children": [yaml_binary(depth - 1, path + "0"), yaml_binary(depth - 1, path + "1")],
-        }
-    }
+        return "Running" if set(path[1:]) <= {"1"} else ("AlwaysSuccess" if btcpp else "Succeed")
+    return _composite(btcpp, [yaml_binary(depth - 1, path + "0", btcpp), yaml_binary(depth - 1, path + "1", btcpp)])
 
 
 def count_nodes(root: py_trees.behaviour.Behaviour) -> int:
@@ -100,6 +104,9 @@ def main() -> None:
     shapes = [
         ("sequence-100", bare_sequence(100), yaml_sequence(100), 1.0),
         ("binary-2047", bare_binary(10), yaml_binary(10), 0.1),
+        # the same shapes from BehaviorTree.CPP's built-ins (bt.nodes): ReactiveSequence and AlwaysSuccess
+        ("btcpp-seq-100", bare_sequence(100), yaml_sequence(100, btcpp=True), 1.0),
+        ("btcpp-bin-2047", bare_binary(10), yaml_binary(10, btcpp=True), 0.1),
     ]
     print(
         f"{'shape':<14}{'nodes':>7}{'bare us/node':>15}{'ours off':>12}{'ratio':>8}{'ours on':>12}{'ratio':>8}"

@@ -29,8 +29,20 @@ from typing import Any
 
 import numpy as np
 
-from bt.catalog import CONTROL, STRUCTURAL_KEYS, ControlDef, ParallelPolicy, Param, Reference
+from bt.catalog import (
+    BTCPP_VARIANTS,
+    CONTROL,
+    LEGACY_PARAMS,
+    POST_CONDITIONS,
+    PRE_CONDITIONS,
+    STRUCTURAL_KEYS,
+    ControlDef,
+    ParallelPolicy,
+    Param,
+    Reference,
+)
 from bt.registry import LeafInfo, Registry
+from bt.script import Program
 from bt.spec import _KEY_RE, _NAME_RE, RESERVED_NAMESPACES, TREE_SUFFIXES, WorldSpec
 from bt.types import type_name
 
@@ -105,6 +117,8 @@ def literal_schema(tp: Any) -> dict[str, Any] | None:
         return {}
     if tp is Reference:
         return None
+    if tp is Program:  # a BT.CPP script, compiled at load time (YAML may read a bare true or 3 as non-strings)
+        return {"type": ["string", "boolean", "number"]}
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         options = [s for s in (literal_schema(a) for a in typing.get_args(tp)) if s is not None]
@@ -201,13 +215,38 @@ def _show(value: Any) -> str:
 # ---------------------------------------------------------------------------------------------------------
 
 
+_CONDITION_DOCS = {
+    "_failureIf": "FAILURE without ticking when true as the node starts",
+    "_successIf": "SUCCESS without ticking when true as the node starts",
+    "_skipIf": "SKIPPED without ticking when true as the node starts",
+    "_while": "SKIPPED when false as the node starts; halted and SKIPPED when false while it runs",
+    "_onSuccess": "script run after SUCCESS",
+    "_onFailure": "script run after FAILURE",
+    "_onHalted": "script run when the running node is halted",
+    "_post": "script run after SUCCESS or FAILURE",
+}
+
+
+def _condition_properties() -> dict[str, Any]:
+    """BT.CPP's pre/post-condition scripts, which every node accepts."""
+    return {key: _documented({"type": ["string", "boolean", "number"]}, _CONDITION_DOCS[key], "script")
+            for key in (*PRE_CONDITIONS, *POST_CONDITIONS)}
+
+
 def _leaf_body(leaf: LeafInfo) -> dict[str, Any]:
-    properties: dict[str, Any] = {"name": {"$ref": "#/$defs/nodeName"}}
+    properties: dict[str, Any] = {"name": {"$ref": "#/$defs/nodeName"}, **_condition_properties()}
     required: list[str] = []
+    bare_keys = getattr(leaf.cls, "BARE_KEY_PORTS", ())
     for port in leaf.ports():
         if port.direction == "output":
             kind = f"output port: {port.type}, a {{key}} to write"
-            properties[port.name] = _documented({"$ref": "#/$defs/reference"}, port.description, kind)
+            target: dict[str, Any] = {"$ref": "#/$defs/reference"}
+            if port.name in bare_keys:  # BT.CPP's output_key="name": a key name without braces
+                kind = f"output port: {port.type}, a key name or a {{key}} to write"
+                target = {"anyOf": [target, {"type": "string", "pattern": r"^@?[A-Za-z_][A-Za-z0-9_/]*$"}]}
+            properties[port.name] = _documented(target, port.description, kind)
+            if port.required:
+                required.append(port.name)
             continue
         if port.direction == "inout":
             kind = f"in/out port: {port.type}, a {{key}} to read and write back" + (
@@ -249,7 +288,7 @@ def _param_schema(param: Param) -> dict[str, Any]:
 
 
 def _control_body(control: ControlDef) -> dict[str, Any]:
-    properties: dict[str, Any] = {"name": {"$ref": "#/$defs/nodeName"}}
+    properties: dict[str, Any] = {"name": {"$ref": "#/$defs/nodeName"}, **_condition_properties()}
     required: list[str] = []
     structural = STRUCTURAL_KEYS.get(control.kind)
     if structural == "children":
@@ -275,9 +314,31 @@ def _control_body(control: ControlDef) -> dict[str, Any]:
         if param.required:
             required.append(name)
     body = {"type": "object", "properties": properties, "required": required, "additionalProperties": False}
-    if control.tag in CONTROL_RULES:
+    if control.kind == "subtree":  # BT.CPP's form too: ID, the remapped keys as attributes, _autoremap
+        properties["ID"] = _documented({"type": ["string", "number"]}, "the tree's id (BT.CPP's name for id)",
+                                       "parameter: str")
+        properties["_autoremap"] = _documented({"type": "boolean"}, "map every key the subtree does not remap to "
+                                               "the parent's key of the same name", "parameter: bool")
+        body["required"] = [r for r in required if r != "id"]
+        body["anyOf"] = [{"required": ["id"]}, {"required": ["ID"]}]
+        body["additionalProperties"] = {"anyOf": [{"$ref": "#/$defs/reference"}, {"pattern": _NO_BRACES}]}
+    if control.tag in CONTROL_RULES and control is CONTROL.get(control.tag):  # not the BT.CPP variant
         body["allOf"] = CONTROL_RULES[control.tag]
     return body
+
+
+def _overloaded_body(tag: str, py_trees_body: dict[str, Any], btcpp_body: dict[str, Any]) -> dict[str, Any]:
+    """A tag with a py_trees and a BT.CPP meaning (bt.catalog.control_for): BT.CPP's parameters unless a
+    py_trees-only one is given; each form's required parameters then."""
+    structural = [r for r in py_trees_body["required"] if r in ("children", "child")]
+    legacy = sorted(LEGACY_PARAMS[tag])
+    given_legacy = {"anyOf": [{"required": [p]} for p in legacy]}
+    rule = {"if": given_legacy,
+            "then": {"required": [r for r in py_trees_body["required"] if r not in structural]},
+            "else": {"required": [r for r in btcpp_body["required"] if r not in structural]}}
+    return {"type": "object", "properties": {**btcpp_body["properties"], **py_trees_body["properties"]},
+            "required": structural, "additionalProperties": False,
+            "allOf": [rule, *py_trees_body.get("allOf", [])]}
 
 
 # Rules between parameters that bt.spec checks on one node and a schema can state too.
@@ -305,7 +366,10 @@ def _node_defs(registry: Registry) -> dict[str, Any]:
     bare_docs: list[str] = []
     for tag, control in CONTROL.items():
         alias = f", alias of {control.canonical}" if control.canonical else ""
-        tags[tag] = {"title": tag, **_control_body(control), **_hover(control.doc, f"{control.kind}{alias}")}
+        body = _control_body(control)
+        if tag in BTCPP_VARIANTS:
+            body = _overloaded_body(tag, body, _control_body(BTCPP_VARIANTS[tag]))
+        tags[tag] = {"title": tag, **body, **_hover(control.doc, f"{control.kind}{alias}")}
     for leaf in registry.leaves():
         body = _leaf_body(leaf)
         if "required" not in body:
@@ -617,6 +681,8 @@ def _xsd_simple_type(tp: Any, types_: dict[str, ET.Element]) -> str:
     """The XSD type of an attribute holding a literal of ``tp`` or a ``{key}`` (named types are shared)."""
     if tp is Reference:
         return "blackboardType"
+    if tp is Program:
+        return "xs:string"
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         members = [a for a in typing.get_args(tp) if a is not type(None)]
@@ -658,6 +724,14 @@ _XSD_COMMON = """
   <xs:simpleType name="stringOrBlackboardType"><xs:union memberTypes="xs:string blackboardType"/></xs:simpleType>
   <xs:attributeGroup name="commonAttributeGroup">
     <xs:attribute name="name" type="xs:string" use="optional"/>
+    <xs:attribute name="_failureIf" type="xs:string" use="optional"/>
+    <xs:attribute name="_successIf" type="xs:string" use="optional"/>
+    <xs:attribute name="_skipIf" type="xs:string" use="optional"/>
+    <xs:attribute name="_while" type="xs:string" use="optional"/>
+    <xs:attribute name="_onSuccess" type="xs:string" use="optional"/>
+    <xs:attribute name="_onFailure" type="xs:string" use="optional"/>
+    <xs:attribute name="_onHalted" type="xs:string" use="optional"/>
+    <xs:attribute name="_post" type="xs:string" use="optional"/>
   </xs:attributeGroup>
   <xs:complexType name="portType">
     <xs:simpleContent>
@@ -763,9 +837,15 @@ def xsd(registry: Registry) -> str:
     for tag, control in CONTROL.items():
         params = [] if control.kind == "subtree" else [
             (name, p.type, p.required, None if p.required else p.default, p.doc) for name, p in control.params.items()]
+        if tag in BTCPP_VARIANTS:  # either form: every parameter of both, none required, no defaults
+            variant = BTCPP_VARIANTS[tag].params
+            params = [(n, tp, False, None, d) for n, tp, _, _, d in params] + [
+                (name, p.type, False, None, p.doc) for name, p in variant.items() if name not in control.params]
         tags.append((tag, control.kind, control.doc, params))
     for leaf in registry.leaves():
-        ports = [(p.name, leaf.inputs[p.name].data_type if p.direction == "input" else Reference,
+        bare_keys = getattr(leaf.cls, "BARE_KEY_PORTS", ())
+        ports = [(p.name, leaf.inputs[p.name].data_type if p.direction == "input" else
+                  (str if p.name in bare_keys else Reference),
                   p.required and p.direction != "output", p.default if p.direction == "input" else None,
                   p.description) for p in leaf.ports()]
         tags.append((leaf.tag, "leaf", leaf.summary, ports))

@@ -637,7 +637,7 @@ class Loader:
                 name = name_y.value
         label = name or tag
         plain_names = (str, int, float)  # a malformed barrier or id is reported by the parameter check
-        barrier_y, id_y = attrs.get("barrier"), attrs.get("id")
+        barrier_y, id_y = attrs.get("barrier"), attrs.get("id", attrs.get("ID"))
         if control is not None and control.tag == "Sync" and name is None and barrier_y is not None:
             if isinstance(barrier_y.value, plain_names):
                 label = f"Sync[{barrier_y.value}]"
@@ -1043,6 +1043,15 @@ class Loader:
                 if isinstance(value, int) and value >= 0 and value > count:
                     self._err(key_locs.get(key, loc), f"'{key}' is {value} but the Parallel has {count} children: "
                               f"it could never {'succeed' if key == 'success_count' else 'fail'}", path)
+        if tag in _LOOP_ITEMS and isinstance(spec.params.get("queue"), (str, list)):
+            from bt.nodes.loop import parse_items
+
+            queue, item = spec.params["queue"], _LOOP_ITEMS[tag]
+            try:  # a literal queue ("1;2;3" as BT.CPP writes it, or a list) is checked and read now
+                spec.params["queue"] = parse_items(queue, item) if isinstance(queue, str) else [
+                    parse_items(str(x).lower() if isinstance(x, bool) else str(x), item)[0] for x in queue]
+            except (ValueError, IndexError) as exc:
+                self._err(key_locs.get("queue", loc), f"'queue' of '{tag}': {exc}", path)
         if tag == "ParallelAll":
             value = spec.params.get("max_failures")
             if isinstance(value, int) and value > count:
@@ -1097,3 +1106,4 @@ def _relative_keys(y: Y) -> set[str]:
 
 
 _SCRIPT_KEYS = {*PRE_CONDITIONS, *POST_CONDITIONS, "code", "if"}
+_LOOP_ITEMS = {"LoopInt": int, "LoopDouble": float, "LoopString": str, "LoopBool": bool}

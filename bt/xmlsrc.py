@@ -31,7 +31,7 @@ from types import UnionType
 from typing import Any
 from xml.parsers import expat
 
-from bt.catalog import CONTROL, Reference
+from bt.catalog import Reference, control_for
 from bt.errors import Location, SpecError, SpecErrors, suggestion
 from bt.registry import Registry
 from bt.yamlsrc import Y
@@ -283,7 +283,7 @@ class _Reader:
             put("name", attrs.pop("name"))
         kids = [self.node(child) for child in element.children]
         kids_loc = kids[0].loc if kids else element.loc
-        control = CONTROL.get(tag)
+        control = control_for(tag, set(attrs))  # BT.CPP's Sequence, Parallel... unless py_trees' parameters
         if tag == "SubTree" or (control is not None and control.kind == "subtree"):
             if "ID" in attrs:
                 body["id"] = Y(attrs.pop("ID"), attr_locs.get("ID", element.loc))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from py_trees.common import Status
 
-from bt.nodes._base import SKIPPED, Control, halt
+from bt.nodes._base import SKIPPED, Control
 
 
 class ReactiveSequence(Control):
@@ -29,9 +29,9 @@ class ReactiveSequence(Control):
             if status is not SKIPPED:
                 all_skipped = False
             if status is Status.RUNNING:
-                for other in children:
-                    if other is not child:
-                        halt(other)
+                for other in children:  # inlined halt(): this loop runs on every tick of a running node
+                    if other.status is Status.RUNNING and other is not child:
+                        other.stop(Status.INVALID)
                 self.running(child)
                 yield self
                 return

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import operator
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import lark
@@ -53,8 +53,8 @@ class Program:
     """A compiled script. ``run()`` executes its statements and returns the value of the last one."""
 
     source: str
-    run: Thunk
-    keys: frozenset[str]
+    run: Thunk = field(compare=False)  # two compilations of one script in one scope are equal
+    keys: frozenset[str] = frozenset()
 
     def check(self) -> bool:
         """Run the script as a condition (BT.CPP's ``cast<bool>`` of its value)."""

@@ -151,11 +151,17 @@ def test_leaves_of_a_plugin_appear_with_their_ports_types_defaults_and_hover_tex
 def test_control_nodes_sync_subtree_and_library_files():
     schema = json_schema(default_registry())
     tags = schema["$defs"]["nodeMapping"]["properties"]
-    assert tags["Sequence"]["required"] == ["children", "memory"]
+    # Sequence: BT.CPP's without memory, py_trees' (memory required) once a py_trees-only parameter is given
+    assert tags["Sequence"]["required"] == ["children"]
+    assert tags["Sequence"]["allOf"][0]["then"]["required"] == ["memory"]
     assert tags["Sync"]["properties"]["mode"]["default"] == "start"
     assert set(tags["Sync"]["required"]) == {"child", "barrier"}
-    assert tags["SubTree"]["required"] == ["id"]
+    assert tags["SubTree"]["anyOf"] == [{"required": ["id"]}, {"required": ["ID"]}]  # id, or BT.CPP's ID
     validator = jsonschema.Draft202012Validator(schema)
+    assert _errors(validator, {"Sequence": {"children": ["Succeed"]}}) == []
+    assert _errors(validator, {"Sequence": {"synchronise": True, "children": ["Succeed"]}})  # no such parameter
+    assert _errors(validator, {"Parallel": {"synchronise": True, "children": ["Succeed"]}})  # py_trees': policy
+    assert _errors(validator, {"SubTree": {"ID": "x", "target": "{goal}", "_autoremap": True}}) == []
     library = {"include": ["common.yaml"], "main": "carry",
                "trees": {"carry": {"SubTree": {"id": "approach", "remap": {"target": "{/shared/goal}", "n": 3}}}}}
     assert _errors(validator, library) == []
