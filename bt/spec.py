@@ -968,15 +968,13 @@ class Loader:
 
     def _btcpp_leaf_ports(self, leaf: LeafInfo, attrs: dict[str, Y], key_locs: dict[str, Location],
                           loc: Location, path: str, scope: _Scope) -> tuple[dict[str, Y], dict[str, Location]]:
-        """Bare key names of built-in leaves (``output_key: goal``), and ports of which one is needed."""
+        """Bare key names of built-in leaves (``output_key: goal``), and ports of which at least one is needed."""
         bare: tuple[str, ...] = getattr(leaf.cls, "BARE_KEY_PORTS", ())
         one_of: tuple[str, ...] = getattr(leaf.cls, "ONE_OF", ())
         if one_of:
             given = [port for port in one_of if port in attrs]
             if not given:
                 self._err(loc, f"'{leaf.tag}' needs '{one_of[0]}' (a key name)", path)
-            elif len(given) > 1:
-                self._err(key_locs[given[1]], f"give one of {', '.join(repr(p) for p in given)}, not both", path)
         if not bare:
             return attrs, key_locs
         attrs = dict(attrs)

@@ -11,7 +11,7 @@ from bt.script.values import is_number, string_to_number
 
 
 class SetBlackboard(Leaf, register=False):
-    """Write `value` (a literal or a {key} to copy) to `output_key` (or `key`), then SUCCESS.
+    """Write `value` (a literal or a {key} to copy) to `output_key` (and/or `key`), then SUCCESS.
 
     `output_key` may name the entry bare (``output_key: goal``) as in BT.CPP, or as ``{goal}``; `key` (a
     ``{key}``) is the port's earlier name here. A string written over a number becomes a number, as BT.CPP
@@ -27,12 +27,14 @@ class SetBlackboard(Leaf, register=False):
     ONE_OF = ("output_key", "key")
 
     def update(self) -> Status:
-        target = self._get_blackboard_key("output_key")
-        if target == self._default_port_storage_key("output_key"):  # output_key not bound: key is
-            target = self._get_blackboard_key("key")
         value = self.get_input("value")
-        old = _STORAGE.get(target)
-        if isinstance(value, str) and is_number(old) and not isinstance(old, bool):
-            value = string_to_number(value, {})
-        write(target, value)
+        for port in ("output_key", "key"):
+            target = self._get_blackboard_key(port)
+            if target == self._default_port_storage_key(port):
+                continue  # not bound by the tree
+            old = _STORAGE.get(target)
+            written = value
+            if isinstance(value, str) and is_number(old) and not isinstance(old, bool):
+                written = string_to_number(value, {})
+            write(target, written)
         return Status.SUCCESS
