@@ -427,6 +427,7 @@ def _world_def() -> dict[str, Any]:
     from bt.sim import SCENES
 
     hints = typing.get_type_hints(WorldSpec)
+    declared_scene = _declared_scene_defs()
     properties: dict[str, Any] = {}
     for spec_field in dataclasses.fields(WorldSpec):
         if spec_field.name == "loc":
@@ -435,6 +436,8 @@ def _world_def() -> dict[str, Any]:
             schema: dict[str, Any] = {"enum": ["none", *sorted(SCENES)]}
         elif spec_field.name == "options":
             schema = {"type": ["object", "null"]}
+        elif spec_field.name in declared_scene:
+            schema = declared_scene[spec_field.name]
         elif spec_field.name in ("objects", "cameras"):  # checked by bt.sim.scene_spec
             schema = {"type": ["array", "null"], "items": {"type": "object", "required": ["name"]}}
         else:
@@ -446,7 +449,9 @@ def _world_def() -> dict[str, Any]:
     rules: list[dict[str, Any]] = [{
         "if": {"anyOf": [{"not": {"required": ["scene"]}}, {"properties": {"scene": {"const": "none"}}}]},
         "then": {"properties": {"options": {"type": ["object", "null"], "maxProperties": 0,
-                                            "description": "world 'none' takes no options"}}},
+                                            "description": "world 'none' takes no options"},
+                                **{key: {"not": {}, "description": "world 'none' has no objects or cameras"}
+                                   for key in declared_scene}}},
     }]
     for name in sorted(SCENES):
         scene = SCENES[name]
@@ -461,6 +466,51 @@ def _world_def() -> dict[str, Any]:
             {"type": "object", "properties": properties, "additionalProperties": False, "allOf": rules},
         ],
     }
+
+
+def _declared_scene_defs() -> dict[str, Any]:
+    """``world.objects`` and ``world.cameras`` (:mod:`bt.sim.scene_spec`): its keys, with what it checks."""
+    from bt.sim.scene_spec import CAMERA_KEYS, OBJECT_KEYS, SHAPE_SIZES, SHAPES
+
+    number = literal_schema(float) or {}
+    positive, at_least_0 = {**number, "exclusiveMinimum": 0}, {**number, "minimum": 0}
+    xyz = literal_schema(tuple[float, float, float]) or {}
+    known: dict[str, Any] = {
+        "name": {"type": "string", "minLength": 1, "description": "unique name"},
+        "position": {**xyz, "description": "[x, y, z] (m, world frame)"},
+        "target": {**xyz, "description": "the point the camera looks at, [x, y, z] (m)"},
+        "size": {"anyOf": [positive, {"type": "array", "items": positive, "minItems": 1, "maxItems": 1}],
+                 "description": "scale of the urdf or mesh"},
+        "yaw_deg": {**number, "description": "heading (deg)"},
+        "fixed": {"type": "boolean", "description": "static (welded to the world)"},
+        "mass": {**at_least_0, "description": "kg; 0 or fixed: true is static"},
+        "friction": {**at_least_0, "description": "friction coefficient"},
+        "colour": {"type": "array", "items": {**number, "minimum": 0, "maximum": 1}, "minItems": 3, "maxItems": 4,
+                   "description": "[r, g, b] or [r, g, b, a] in 0..1"},
+        "noise": {"type": "object", "properties": {"position": at_least_0, "yaw_deg": at_least_0},
+                  "additionalProperties": False, "description": "per-seed pose noise: uniform +- m in x, y; +- deg"},
+        "urdf": {"type": "string", "description": "a URDF file, relative to the scenario or in pybullet_data"},
+        "mesh": {"type": "string", "description": "a mesh file (.obj), relative to the scenario or in pybullet_data"},
+        "fov": {**number, "exclusiveMinimum": 0, "exclusiveMaximum": 180, "description": "vertical field of view (deg)"},
+        "near": {**positive, "description": "near clipping plane (m)"},
+        "far": {**positive, "description": "far clipping plane (m)"},
+        "depth_noise": {**at_least_0, "description": "depth noise sigma (m)"},
+    }
+    for shape, count in SHAPE_SIZES.items():
+        sized = {"type": "array", "items": positive, "minItems": count, "maxItems": count}
+        known[shape] = {"anyOf": [positive, sized]} if count == 1 else sized
+    known["box"]["description"], known["cylinder"]["description"] = "[x, y, z] full size (m)", "[radius, height] (m)"
+    known["sphere"]["description"] = "radius (m)"
+    obj = {"type": "object", "properties": {k: known.get(k, {}) for k in sorted(OBJECT_KEYS)},
+           "required": ["name", "position"], "additionalProperties": False,
+           "oneOf": [{"required": [shape]} for shape in SHAPES], "description": "an object: a name, one shape of "
+           + ", ".join(SHAPES) + ", and a position"}
+    camera = {"type": "object", "properties": {k: known.get(k, {}) for k in sorted(CAMERA_KEYS)},
+              "required": ["name", "position", "target"], "additionalProperties": False}
+    camera["properties"]["size"] = {"type": "array", "prefixItems": [{"type": "integer", "minimum": 1}] * 2,
+                                    "items": False, "minItems": 2, "description": "[width, height] (px)"}
+    return {"objects": {"type": "array", "items": obj, "description": "objects the scene adds to the world"},
+            "cameras": {"type": "array", "items": camera, "description": "world cameras (RGB-D)"}}
 
 
 def _summary(obj: Any) -> str:

@@ -253,3 +253,38 @@ def test_a_robot_from_a_urdf_its_arm_gripper_cameras_and_home(validator, tmp_pat
         path.write_text(json.dumps(wrong))
         with pytest.raises(SpecErrors):  # and so does the loader: the schema is never the stricter one
             Loader(default_registry()).load_scenario(str(path))
+
+
+def test_objects_and_cameras_declared_in_the_world(validator, tmp_path):
+    world = {"scene": "empty", "objects": [
+        {"name": "table", "box": [0.6, 0.8, 0.4], "position": [0.5, 0, 0.2], "fixed": True, "colour": [0.6, 0.45, 0.3]},
+        {"name": "cube", "box": [0.04, 0.04, 0.04], "position": [0.45, -0.15, 0.42], "mass": 0.05,
+         "noise": {"position": 0.01, "yaw_deg": 20}},
+        {"name": "ball", "sphere": 0.03, "position": [0.5, 0.2, 0.43]},
+        {"name": "can", "cylinder": [0.03, 0.1], "position": [0.6, 0.1, 0.45]},
+        {"name": "duck", "mesh": "duck.obj", "size": 0.05, "position": [0.6, -0.2, 0.4]}],
+        "cameras": [{"name": "overhead", "position": [0.5, 0, 1.2], "target": [0.5, 0, 0.4], "fov": 55,
+                     "size": [320, 240]}]}
+    scenario = {"world": world, "agents": {"a": {"tree": "Succeed"}}}
+    path = tmp_path / "s.yaml"
+    path.write_text(json.dumps(scenario))
+    Loader(default_registry()).load_scenario(str(path))
+    assert _errors(validator, scenario) == []
+    table, camera = world["objects"][0], world["cameras"][0]
+    bad_worlds = [
+        {**world, "objects": [{**table, "sphere": 0.1}]},  # two shapes
+        {**world, "objects": [{"name": "x", "position": [0, 0, 0]}]},  # no shape
+        {**world, "objects": [{**table, "box": [0.1, 0.2]}]},
+        {**world, "objects": [{**table, "colour": [1.5, 0, 0]}]},
+        {**world, "objects": [{**table, "noise": {"roll": 1}}]},
+        {**world, "objects": [{**table, "weight": 1}]},
+        {**world, "cameras": [{k: v for k, v in camera.items() if k != "target"}]},
+        {**world, "cameras": [{**camera, "fov": 0}]},
+        {**world, "scene": "none"},  # world 'none' has no objects or cameras
+    ]
+    for bad in bad_worlds:
+        wrong = {**scenario, "world": bad}
+        assert _errors(validator, wrong), bad
+        path.write_text(json.dumps(wrong))
+        with pytest.raises(SpecErrors):
+            Loader(default_registry()).load_scenario(str(path))
