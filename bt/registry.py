@@ -175,6 +175,7 @@ class Registry:
 
     def load_entry_points(self) -> None:
         """Register the leaves of every installed ``bt.leaves`` entry point."""
+        _load_sim_plugins(None, "")
         for entry in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
             source = f"entry point {entry.name} ({entry.value})"
             try:
@@ -203,7 +204,21 @@ class Registry:
             raise
         except Exception as exc:
             raise PluginError(f"{source}: failed to import: {type(exc).__name__}: {exc}") from exc
+        _load_sim_plugins(module, source)
         self.register_all(module, source)
+
+
+def _load_sim_plugins(module: Any, source: str) -> None:
+    """The robots and scenes of the ``bt.robots``/``bt.scenes`` entry points, or of one plugin module."""
+    from bt.sim import plugins
+
+    try:
+        if module is None:
+            plugins.load_entry_points()
+        else:
+            plugins.register_module(module, source)
+    except plugins.SimPluginError as exc:
+        raise PluginError(str(exc)) from exc
 
 
 def _leaf_classes(provided: Any, source: str) -> Iterable[type]:

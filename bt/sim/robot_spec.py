@@ -187,7 +187,8 @@ def check_arm_leaves(agents: dict[str, Any], report: Callable[..., Any]) -> None
             what = f"robot {os.path.basename(str(robot['urdf']))}, which has no movable joints"
         else:
             model = ROBOT_MODELS.get(str(robot.get("model")))
-            has_arm = model is not None and model.arm is not None
+            config = getattr(model, "CONFIG", None)
+            has_arm = model is not None and (model.arm is not None or (config is not None and config.arm is not None))
             what = f"robot model '{robot.get('model')}', which has no arm"
         if not has_arm:
             for node in users:
