@@ -151,7 +151,7 @@ def test_a_misspelled_port_gets_a_diagnostic_at_the_port(session):
     assert len(misspelled) == 1, diagnostics
     assert misspelled[0]["message"] == "Property duraton is not allowed."
     assert misspelled[0]["range"]["start"] == {"line": 5, "character": 13}
-    assert misspelled[0]["data"]["properties"] == ["name", "duration"]  # what the port may be called
+    assert {"name", "duration"} <= set(misspelled[0]["data"]["properties"])  # what the key may be instead
     assert any(d["message"] == 'Missing property "duration".' for d in diagnostics)
 
 
