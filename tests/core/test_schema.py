@@ -288,3 +288,14 @@ def test_objects_and_cameras_declared_in_the_world(validator, tmp_path):
         path.write_text(json.dumps(wrong))
         with pytest.raises(SpecErrors):
             Loader(default_registry()).load_scenario(str(path))
+
+
+def test_scenes_and_robots_of_plugins_appear_with_their_options():
+    plugin = ROOT / "tests" / "sim" / "plugins" / "scene_pkg" / "bt_test_scene" / "__init__.py"
+    schema = json_schema(default_registry([str(plugin)]))
+    assert "pedestal" in schema["$defs"]["world"]["anyOf"][1]["properties"]["scene"]["enum"]
+    validator = jsonschema.Draft202012Validator(schema)
+    scenario = {"world": {"scene": "pedestal", "options": {"height": 0.4}}, "agents": {"a": {"tree": "Succeed"}}}
+    assert _errors(validator, scenario) == []
+    scenario["world"]["options"] = {"hieght": 0.4}
+    assert _errors(validator, scenario)
