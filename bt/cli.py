@@ -425,9 +425,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         runner.setup()
         if args.keep_states:
-            runner.world.log_states_to(
-                states_path(args.trace), options=dict(loaded.world.options),
-                robots={a.name: dict(a.robot) for a in loaded.agents.values() if a.robot is not None})
+            runner.world.log_states_to(states_path(args.trace))
         result = runner.run()
     finally:
         for sig, handler in previous.items():

@@ -1,11 +1,12 @@
 """Video and PNG snapshots from the scene's chase camera, paced by sim time.
 
-A frame costs far more than the physics between two frames (about 0.1 s of CPU renderer at 480x360 against
-about 15 ms for a basket tick), so a headless world renders in forked children: at a frame's time the run
-forks, the child (a copy-on-write image of the world at that instant) renders the chase camera into a file
-and exits, and the run goes on; finished frames are written in order. The frames are the ones the run
-itself would render, by construction. At most ``workers`` children run at once; the run waits for one
-when all are busy.
+A frame costs more CPU than the physics between two frames (about 0.1 s of the tiny renderer at 480x360, a
+basket tick about 15 ms), so a headless world hands its frames to render workers: processes forked from the
+run once, at its first frame, each holding a copy of the world as it was then. At a frame's time the run
+sends the state of every body (base pose, joint positions) and the chase view; a worker sets them in its
+copy and renders; the run writes the frames in order. These are the run's own frames (the tests compare
+them pixel by pixel). The same states, kept in a file (``bt run --keep-states``), let ``bt render`` draw the
+video after the run in a rebuilt world.
 """
 
 from __future__ import annotations
@@ -13,8 +14,8 @@ from __future__ import annotations
 import abc
 import json
 import os
-import shutil
-import tempfile
+from collections import deque
+from multiprocessing import Pipe
 from typing import TYPE_CHECKING
 
 import cv2
@@ -43,30 +44,11 @@ class _Recorder(abc.ABC):
             workers = os.cpu_count() or 1
         headless = p.getConnectionInfo(physicsClientId=world.client).get("connectionMethod") == p.DIRECT
         forkable = headless and world.renderer == "tiny" and hasattr(os, "fork")  # no GUI or GL context to share
-        self._pool = _ForkPool(self, workers) if workers > 0 and forkable else None
+        self._pool = _WorkerPool(self, workers) if workers > 0 and forkable else None
 
     def render(self) -> np.ndarray:
         """(H, W, 3) BGR image of the chase camera now."""
-        target, distance, yaw, pitch = self.world.scene.chase_view()
-        client = self.world.client
-        view = p.computeViewMatrixFromYawPitchRoll(
-            list(map(float, target)), distance, yaw, pitch, 0.0, 2, physicsClientId=client
-        )
-        projection = p.computeProjectionMatrixFOV(
-            50.0, self.width / self.height, 0.05, 10.0, physicsClientId=client
-        )
-        renderer = p.ER_TINY_RENDERER if self.world.renderer == "tiny" else p.ER_BULLET_HARDWARE_OPENGL
-        _, _, rgba, _, _ = p.getCameraImage(
-            self.width,
-            self.height,
-            viewMatrix=view,
-            projectionMatrix=projection,
-            renderer=renderer,
-            flags=p.ER_NO_SEGMENTATION_MASK,
-            physicsClientId=client,
-        )
-        rgba = np.reshape(np.asarray(rgba, dtype=np.uint8), (self.height, self.width, 4))
-        return cv2.cvtColor(rgba[:, :, :3], cv2.COLOR_RGB2BGR)
+        return render_chase_view(self.world, self.width, self.height, self.world.scene.chase_view())
 
     def frames_due(self) -> int:
         """Frames owed by now: every k with k / fps <= sim time, minus those taken (integer arithmetic)."""
@@ -79,7 +61,7 @@ class _Recorder(abc.ABC):
             return
         self.frames_due_total += due
         if self._pool is not None:
-            self._pool.submit(due)
+            self._pool.submit(due)  # the state now; a worker renders it
         else:
             self._write_copies(self.render(), due)
 
@@ -103,69 +85,157 @@ class _Recorder(abc.ABC):
         self.finish()
 
 
-class _ForkPool:
-    """Renders frames in forked children, at most ``workers`` at once, and hands them back in order."""
+def render_chase_view(world: World, width: int, height: int, view) -> np.ndarray:
+    """(H, W, 3) BGR image of the chase camera at ``view`` = (look-at point, distance, yaw deg, pitch deg)."""
+    target, distance, yaw, pitch = view
+    client = world.client
+    matrix = p.computeViewMatrixFromYawPitchRoll(
+        list(map(float, target)), float(distance), float(yaw), float(pitch), 0.0, 2, physicsClientId=client
+    )
+    projection = p.computeProjectionMatrixFOV(50.0, width / height, 0.05, 10.0, physicsClientId=client)
+    renderer = p.ER_TINY_RENDERER if world.renderer == "tiny" else p.ER_BULLET_HARDWARE_OPENGL
+    _, _, rgba, _, _ = p.getCameraImage(
+        width, height, viewMatrix=matrix, projectionMatrix=projection, renderer=renderer,
+        flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client,
+    )
+    rgba = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))
+    return cv2.cvtColor(rgba[:, :, :3], cv2.COLOR_RGB2BGR)
+
+
+def body_layout(world: World) -> list[tuple[int, list[int]]]:
+    """Per body of the world (id order): its id and its movable joints."""
+    client = world.client
+    layout = []
+    for k in range(p.getNumBodies(physicsClientId=client)):
+        body = p.getBodyUniqueId(k, physicsClientId=client)
+        joints = [j for j in range(p.getNumJoints(body, physicsClientId=client))
+                  if p.getJointInfo(body, j, physicsClientId=client)[2] != p.JOINT_FIXED]
+        layout.append((body, joints))
+    return layout
+
+
+def capture_state(world: World, layout: list[tuple[int, list[int]]]) -> dict:
+    """What a frame shows: the physics step, the chase view and per body [position, quaternion xyzw, joints]."""
+    client = world.client
+    target, distance, yaw, pitch = world.scene.chase_view()
+    bodies = []
+    for body, joints in layout:
+        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
+        q = [s[0] for s in p.getJointStates(body, joints, physicsClientId=client)] if joints else []
+        bodies.append([*position, *orientation, *q])
+    return {"step": int(world.step_count), "view": [*map(float, target), float(distance), float(yaw), float(pitch)],
+            "bodies": bodies}
+
+
+class _Restorer:
+    """Sets captured states in another copy of the world (bodies it lacks, made after the layout, are left out:
+    the camera stand-ins, transparent outside their own captures)."""
+
+    def __init__(self, world: World, layout: list[tuple[int, list[int]]]) -> None:
+        self.world = world
+        present = {body for body, _ in body_layout(world)}
+        self.layout = [(body, joints, body in present) for body, joints in layout]
+        self.view = None
+
+    def restore(self, state: dict) -> None:
+        client = self.world.client
+        view = state["view"]
+        self.view = (view[:3], view[3], view[4], view[5])
+        self.world.step_count = int(state["step"])
+        for (body, joints, present), values in zip(self.layout, state["bodies"], strict=True):
+            if not present:
+                continue
+            p.resetBasePositionAndOrientation(body, values[:3], values[3:7], physicsClientId=client)
+            for joint, q in zip(joints, values[7:], strict=True):
+                p.resetJointState(body, joint, q, physicsClientId=client)
+
+
+class _WorkerPool:
+    """Render workers forked at the first frame; the run sends them states and gets frames back in order."""
+
+    IN_FLIGHT = 3  # frames per worker between the run and its writer
 
     def __init__(self, recorder: _Recorder, workers: int) -> None:
         self.recorder = recorder
-        self.workers = workers
-        self.directory = ""  # made at the first frame
-        self.running: dict[int, tuple[int, int]] = {}  # pid -> (frame job, copies)
-        self.done: dict[int, int] = {}  # frame job -> copies, rendered and waiting to be written
+        self.count = workers
+        self.workers: list[tuple[int, object, deque]] = []  # (pid, connection, jobs in flight)
+        self.layout: list[tuple[int, list[int]]] = []
+        self.done: dict[int, tuple[np.ndarray, int]] = {}
         self.next_job = 0
         self.next_write = 0
 
-    def _path(self, job: int) -> str:
-        return os.path.join(self.directory, f"{job}.raw")
+    def _start(self) -> None:
+        self.layout = body_layout(self.recorder.world)
+        for _ in range(self.count):
+            parent_end, child_end = Pipe()
+            pid = os.fork()
+            if pid == 0:  # the worker: a copy of the world as it is now; leaves without the run's clean-up
+                code = 1
+                try:
+                    parent_end.close()
+                    self._serve(child_end)
+                    code = 0
+                finally:
+                    os._exit(code)
+            child_end.close()
+            self.workers.append((pid, parent_end, deque()))
+
+    def _serve(self, connection) -> None:
+        recorder = self.recorder
+        restorer = _Restorer(recorder.world, self.layout)
+        while True:
+            state = connection.recv()
+            if state is None:
+                return
+            restorer.restore(state)
+            connection.send_bytes(render_chase_view(recorder.world, recorder.width, recorder.height,
+                                                    restorer.view).tobytes())
 
     def submit(self, copies: int) -> None:
-        while len(self.running) >= self.workers:
-            self._reap(block=True)
-        if not self.directory:
-            self.directory = tempfile.mkdtemp(prefix="bt-frames-")
-        job = self.next_job
+        if not self.workers:
+            self._start()
+        state = capture_state(self.recorder.world, self.layout)
+        _, connection, jobs = min(self.workers, key=lambda w: len(w[2]))
+        while len(jobs) >= self.IN_FLIGHT:
+            self._receive(connection, jobs)
+        connection.send(state)
+        jobs.append((self.next_job, copies))
         self.next_job += 1
-        pid = os.fork()
-        if pid == 0:  # the child: render, store, leave without running any of the parent's clean-up
-            code = 1
-            try:
-                image = self.recorder.render()
-                image.tofile(self._path(job) + ".part")
-                os.rename(self._path(job) + ".part", self._path(job))
-                code = 0
-            finally:
-                os._exit(code)
-        self.running[pid] = (job, copies)
-        self._reap(block=False)
-
-    def _reap(self, block: bool) -> None:
-        pids = [min(self.running, key=lambda pid: self.running[pid][0])] if block else list(self.running)
-        for pid in pids:
-            finished, status = os.waitpid(pid, 0 if block else os.WNOHANG)
-            if finished == 0:
-                continue
-            job, copies = self.running.pop(pid)
-            if not (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0):
-                raise RuntimeError(f"the process rendering frame job {job} failed (status {status})")
-            self.done[job] = copies
+        for _, other, other_jobs in self.workers:  # collect what is ready without waiting
+            while other_jobs and other.poll():
+                self._receive(other, other_jobs)
         self._write_ready()
 
-    def _write_ready(self) -> None:
+    def _receive(self, connection, jobs: deque) -> None:
+        job, copies = jobs.popleft()
+        try:
+            data = connection.recv_bytes()
+        except EOFError:
+            raise RuntimeError(f"a render worker died before frame job {job}") from None
         shape = (self.recorder.height, self.recorder.width, 3)
+        self.done[job] = (np.frombuffer(data, dtype=np.uint8).reshape(shape), copies)
+
+    def _write_ready(self) -> None:
         while self.next_write in self.done:
-            path = self._path(self.next_write)
-            image = np.fromfile(path, dtype=np.uint8).reshape(shape)
-            os.unlink(path)
-            self.recorder._write_copies(image, self.done.pop(self.next_write))
+            image, copies = self.done.pop(self.next_write)
+            self.recorder._write_copies(image, copies)
             self.next_write += 1
 
     def close(self) -> None:
         try:
-            while self.running:
-                self._reap(block=True)
+            for _, connection, jobs in self.workers:
+                while jobs:
+                    self._receive(connection, jobs)
+            self._write_ready()
         finally:
-            if self.directory:
-                shutil.rmtree(self.directory, ignore_errors=True)
+            for pid, connection, _ in self.workers:
+                try:
+                    connection.send(None)
+                except OSError:
+                    pass
+                connection.close()
+                os.waitpid(pid, 0)
+            self.workers = []
 
 
 class VideoRecorder(_Recorder):
@@ -219,24 +289,17 @@ class SnapshotRecorder(_Recorder):
 class StateLog:
     """Body states after every BT tick, as JSON Lines, so ``bt render`` can draw the run's video later.
 
-    Line 1: the world to rebuild (scene, seed, physics rate, options, robots by agent) and per body its id and
-    movable joints. Then per capture: the physics step, the chase view (look-at point, distance, yaw, pitch)
-    and per body its base pose (position, quaternion xyzw) and joint positions. Flushed line by line.
+    Line 1: the world to rebuild (``World.build_args`` and the robots by agent) and per body its id and movable
+    joints. Then per capture, :func:`capture_state`: the physics step, the chase view and every body's base
+    pose and joint positions. Flushed line by line.
     """
 
-    def __init__(self, world: World, path: str, *, options: dict, robots: dict[str, dict]) -> None:
+    def __init__(self, world: World, path: str) -> None:
         self.world = world
-        client = world.client
-        self.bodies = []
-        for k in range(p.getNumBodies(physicsClientId=client)):
-            body = p.getBodyUniqueId(k, physicsClientId=client)
-            joints = [j for j in range(p.getNumJoints(body, physicsClientId=client))
-                      if p.getJointInfo(body, j, physicsClientId=client)[2] != p.JOINT_FIXED]
-            self.bodies.append((body, joints))
+        self.layout = body_layout(world)
         self._file = open(path, "w", encoding="utf-8")  # noqa: SIM115 - closed in close()
-        header = {"type": "states", "scene": world.scene.NAME, "seed": world.seed, "physics_hz": world.physics_hz,
-                  "options": options, "robots": robots,
-                  "bodies": [{"id": body, "joints": joints} for body, joints in self.bodies]}
+        header = {"type": "states", "world": world.build_args, "robots": world.robot_specs,
+                  "bodies": [{"id": body, "joints": joints} for body, joints in self.layout]}
         self._file.write(json.dumps(header, default=_plain) + "\n")
         self.capture_if_due()
 
@@ -244,16 +307,7 @@ class StateLog:
         """Log the state now (the runner calls this after every tick)."""
         if self._file is None:
             return
-        client = self.world.client
-        target, distance, yaw, pitch = self.world.scene.chase_view()
-        states = []
-        for body, joints in self.bodies:
-            position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=client)
-            q = [s[0] for s in p.getJointStates(body, joints, physicsClientId=client)] if joints else []
-            states.append([*position, *orientation, *q])
-        line = {"step": self.world.step_count, "view": [*map(float, target), float(distance), float(yaw), float(pitch)],
-                "bodies": states}
-        self._file.write(json.dumps(line) + "\n")
+        self._file.write(json.dumps(capture_state(self.world, self.layout)) + "\n")
         self._file.flush()
 
     def close(self) -> None:
@@ -307,35 +361,20 @@ def render_state_log(path: str, output: str, *, fps: float = 15.0, size: tuple[i
         raise StateLogError(f"{path}: error: not a state log ({exc})") from None
     if header.get("type") != "states" or not states:
         raise StateLogError(f"{path}: error: not a state log, or no state in it")
-    world = World(scene=header["scene"], seed=header["seed"], physics_hz=header["physics_hz"],
-                  options=header["options"])
+    world = World(**header["world"])
     try:
         for agent, spec in header["robots"].items():
             world.add_robot(agent, spec)
         world.ready()
-        client = world.client
-        ids = [p.getBodyUniqueId(k, physicsClientId=client) for k in range(p.getNumBodies(physicsClientId=client))]
-        logged = header["bodies"]
-        if [b["id"] for b in logged if b["id"] in ids] != [b["id"] for b in logged][: len(ids)]:
+        layout = [(b["id"], b["joints"]) for b in header["bodies"]]
+        restorer = _Restorer(world, layout)
+        if not all(present for _, _, present in restorer.layout[: len(body_layout(world))]):
             raise StateLogError(f"{path}: error: the rebuilt world's bodies differ from the logged ones")
-        view: list[float] = states[0]["view"]
-        world.scene.chase_view = lambda: (np.array(view[:3]), view[3], view[4], view[5])
-
-        def restore(state: dict) -> None:
-            nonlocal view
-            view = state["view"]
-            world.step_count = int(state["step"])
-            for body, values in zip(logged, state["bodies"], strict=True):
-                if body["id"] not in ids:
-                    continue
-                p.resetBasePositionAndOrientation(body["id"], values[:3], values[3:7], physicsClientId=client)
-                for joint, q in zip(body["joints"], values[7:], strict=True):
-                    p.resetJointState(body["id"], joint, q, physicsClientId=client)
-
-        restore(states[0])
+        world.scene.chase_view = lambda: restorer.view
+        restorer.restore(states[0])
         recorder = VideoRecorder(world, output, fps=fps, size=size, workers=workers)
         for state in states[1:]:
-            restore(state)
+            restorer.restore(state)
             recorder.capture_if_due()
         recorder.close()
         return recorder.frames_written

@@ -122,6 +122,11 @@ class World:
         if renderer not in RENDERERS:
             raise ValueError(f"renderer must be one of {RENDERERS}, got {renderer!r}")
         self.seed = int(seed)
+        #: What rebuilds this world elsewhere (the recording's render workers, ``bt render``).
+        self.build_args = {"scene": scene, "seed": int(seed), "physics_hz": float(physics_hz),
+                           "options": dict(options or {}), "objects": list(objects or []),
+                           "cameras": list(cameras or [])}
+        self.robot_specs: dict[str, dict] = {}
         self.rng = np.random.default_rng(self.seed)
         self.physics_hz = float(physics_hz)
         self.dt = 1.0 / self.physics_hz
@@ -213,6 +218,7 @@ class World:
         if not isinstance(spec, dict) or ("model" not in spec and "urdf" not in spec):
             raise ValueError(f"robot spec of {agent!r} must be a mapping with 'model' or 'urdf', got {spec!r}")
         spec = dict(spec)
+        self.robot_specs[agent] = dict(spec)
         model = spec.pop("model", UrdfRobot.MODEL)
         if model not in ROBOT_MODELS and model != UrdfRobot.MODEL:
             raise ValueError(
@@ -433,11 +439,11 @@ class World:
         """GUI: True while the window has not been closed."""
         return self.gui and not self._closed and bool(p.isConnected(self.client))
 
-    def log_states_to(self, path: str, *, options: dict, robots: dict[str, dict]) -> None:
+    def log_states_to(self, path: str) -> None:
         """Log body states after every tick to ``path`` (JSON Lines) for ``bt render``; see ``StateLog``."""
         from bt.sim.recording import StateLog
 
-        self._recorders.append(StateLog(self, path, options=options, robots=robots))
+        self._recorders.append(StateLog(self, path))
 
     def capture_frame_if_due(self) -> None:
         """Write recorder frames that are due by sim time (the runner calls this after each BT tick)."""
