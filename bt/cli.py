@@ -402,6 +402,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.file}: error: {flag} needs a physics world; this scenario has world scene 'none'",
               file=sys.stderr)
         return EXIT_INVALID
+    distributed = _distributed_options(args, loaded)
+    if isinstance(distributed, int):
+        return distributed
+    if args.processes:
+        from bt.distributed.processes import run_processes
+
+        return run_processes(args.file, list(loaded.agents), args.trace, _agent_process_options(args), args.quiet)
+    hub = distributed
     status = _StatusLine(not args.quiet)
     speed = args.speed if args.speed is not None else (1.0 if args.gui else None)
     watch = _Watch(speed, args.gui, args.exit_at_end, status)
@@ -416,10 +424,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         on_tick=watch,
         record_fps=args.fps,
         record_size=args.size,
+        hub=hub,
+        agents=[args.agent] if args.agent else None,
+        wall_clock=args.clock == "wall",
     )
 
     def stop(signum: int, _frame: Any) -> None:
         runner.request_stop("sigterm" if signum == signal.SIGTERM else "sigint")
+        if hub is not None:
+            hub.interrupt()
 
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -460,6 +473,63 @@ def cmd_render(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     print(f"wrote {args.output} ({frames} frames)")
     return 0
+
+
+def _distributed_options(args: argparse.Namespace, scenario: Scenario) -> Any:
+    """Check --agent/--connect/--listen/--processes/--clock; returns a Zenoh hub for --agent, None when
+    the run stays in one process, or an exit code."""
+    def invalid(message: str) -> int:
+        print(f"{args.file}: error: {message}", file=sys.stderr)
+        return EXIT_INVALID
+
+    if args.processes and args.agent:
+        return invalid("--processes starts every agent's process; --agent runs one of them: give one or the other")
+    if (args.connect or args.listen) and not args.agent:
+        return invalid("--connect/--listen need --agent NAME (the agent this process runs)")
+    if args.clock == "wall" and scenario.world.scene != "none":
+        return invalid(f"--clock wall needs world scene 'none'; '{scenario.world.scene}' keeps its physics clock")
+    if not (args.agent or args.processes):
+        return None
+    if scenario.world.scene != "none":
+        return invalid(f"agents run in separate processes only without physics (world scene 'none'); "
+                       f"'{scenario.world.scene}' runs its pybullet scene in one process: drop "
+                       f"{'--agent' if args.agent else '--processes'}")
+    if args.agent and args.agent not in scenario.agents:
+        import difflib
+
+        close = difflib.get_close_matches(args.agent, list(scenario.agents), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else f" (agents: {', '.join(scenario.agents)})"
+        return invalid(f"agents/{args.agent}: no such agent{hint}")
+    try:
+        from bt.distributed import check_endpoint
+        from bt.distributed.agent import open_agent_hub
+    except ImportError:
+        return invalid("separate processes need Eclipse Zenoh: pip install 'bt-coop[distributed]'")
+    try:
+        for endpoint in [*args.connect, *args.listen]:
+            check_endpoint(endpoint)
+    except ValueError as exc:
+        return invalid(str(exc))
+    if args.processes:
+        return None
+    return open_agent_hub(scenario, args.agent, listen=args.listen or ["tcp/127.0.0.1:0"], connect=args.connect,
+                          run_id=args.run_id, clock=args.clock, lease=args.lease, join_timeout=args.join_timeout)
+
+
+def _agent_process_options(args: argparse.Namespace) -> list[str]:
+    """The options of a --processes run that every agent's process gets."""
+    options = ["--clock", args.clock, "--lease", repr(args.lease), "--join-timeout", repr(args.join_timeout)]
+    if args.seed is not None:
+        options += ["--seed", str(args.seed)]
+    if args.max_sim_time is not None:
+        options += ["--max-sim-time", repr(args.max_sim_time)]
+    for assignment in args.set:
+        options += ["--set", assignment]
+    for plugin in args.plugin:
+        options += ["--plugin", plugin]
+    if args.substitute:
+        options += ["--substitute", os.path.abspath(args.substitute)]
+    return options
 
 
 # -- batch and report -----------------------------------------------------------------------------------------
@@ -633,6 +703,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a scenario value, e.g. world.options.depth_noise_std=0.002 (repeatable)")
     p.add_argument("--substitute", metavar="RULES.json",
                    help="replace leaves by test nodes or other leaves (BT.CPP's substitution rules, JSON or YAML)")
+    p.add_argument("--agent", metavar="NAME", help="run only this agent's tree; meet the others over Zenoh")
+    p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                   help="with --agent: a peer's Zenoh endpoint, e.g. tcp/127.0.0.1:7447 (repeatable)")
+    p.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
+                   help="with --agent: accept peers on this endpoint (default tcp/127.0.0.1:0; repeatable)")
+    p.add_argument("--processes", action="store_true",
+                   help="one process per agent on this machine (Zenoh peers on loopback), one merged trace")
+    p.add_argument("--clock", choices=["sim", "wall"], default="sim",
+                   help="sim: a shared sim clock, agents tick in lockstep; wall: each process on wall time")
+    p.add_argument("--lease", type=_positive, default=1.0,
+                   help="seconds of silence after which a peer counts as lost (default 1)")
+    p.add_argument("--join-timeout", type=_positive, default=10.0,
+                   help="wall seconds the shared clock waits for every agent before tick 0 (default 10)")
+    p.add_argument("--run-id", default=None, help="key prefix shared by the processes of one run (default: "
+                   "the scenario's name)")
     plugin_arg(p)
     p.set_defaults(func=cmd_run)
 

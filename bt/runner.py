@@ -92,6 +92,8 @@ class Runner:
         on_tick: Called after every tick with the runner (live status display).
         record_fps: Video and snapshot frames per sim second.
         record_size: Video and snapshot size (width, height) in pixels.
+        agents: Run only these agents' trees here (the others run elsewhere, met through ``hub``).
+        wall_clock: Tick on wall time at ``tick_hz`` (``world: none`` only) instead of as fast as possible.
     """
 
     def __init__(
@@ -108,6 +110,8 @@ class Runner:
         on_tick: Callable[[Runner], None] | None = None,
         record_fps: float = 15.0,
         record_size: tuple[int, int] = (480, 360),
+        agents: list[str] | None = None,
+        wall_clock: bool = False,
     ) -> None:
         self.scenario = scenario
         self.seed = scenario.world.seed if seed is None else seed
@@ -131,6 +135,13 @@ class Runner:
         self._last_feedback: list[dict[str, str]] = []
         self._started_wall = 0.0
         self._physics = scenario.world.scene != "none"
+        self.local_agents = list(scenario.agents) if agents is None else list(agents)
+        unknown = sorted(set(self.local_agents) - set(scenario.agents))
+        if unknown:
+            raise ValueError(f"no agent {', '.join(unknown)} in scenario '{scenario.name}'")
+        if wall_clock and self._physics:
+            raise ValueError("the wall clock is for world scene 'none'; physics keeps its own sim clock")
+        self.wall_clock = wall_clock
 
     # -- set-up -------------------------------------------------------------------------------------------
     def setup(self) -> None:
@@ -162,8 +173,12 @@ class Runner:
             self.hub.declare(barrier, parties, mode)
         for key, value in self.scenario.shared.items():
             py_trees.blackboard.Blackboard.set(f"/shared/{key}", value)
+        bind_clock = getattr(self.hub, "bind_clock", None)
+        if bind_clock is not None:  # a hub across processes: join the run, follow its shared tick
+            bind_clock(self.clock)
+            self.tick_count = self.clock.steps
         self.trees = []
-        for agent in self.scenario.agents.values():
+        for agent in (self.scenario.agents[name] for name in self.local_agents):
             for key, value in agent.blackboard.items():
                 py_trees.blackboard.Blackboard.set(f"/{agent.name}/{key}", value)
             built = build_agent(agent, self.scenario.barriers)
@@ -256,6 +271,7 @@ class Runner:
             self.world.capture_frame_if_due()
         else:
             self.clock.advance(1)
+            self._follow_shared_tick()
         if self.on_tick is not None:
             self.on_tick(self)
 
@@ -312,6 +328,8 @@ class Runner:
         try:
             while not self.finished():
                 self.tick()
+                if self.wall_clock:
+                    self._wait_for_wall_time()
         finally:
             result = self._result(time.perf_counter() - self._started_wall)
             if self._trace is not None:
@@ -319,6 +337,23 @@ class Runner:
                 self._trace.close()
             self.close()
         return result
+
+    def _follow_shared_tick(self) -> None:
+        """With a hub that keeps a shared sim clock: skip ahead when it moved on without this process."""
+        shared_tick = getattr(self.hub, "shared_tick", None)
+        tick = shared_tick() if shared_tick is not None else None
+        if tick is not None and tick > self.clock.steps:
+            self.clock.sync_to(tick)
+            self.tick_count = tick
+
+    def _wait_for_wall_time(self) -> None:
+        """Sleep until the wall time of the clock's tick; skip ticks when behind by more than one."""
+        assert self.clock is not None
+        elapsed = time.perf_counter() - self._started_wall
+        behind = int(elapsed * self.clock.rate_hz) - self.clock.steps
+        if behind > 1:
+            self.clock.advance(behind)
+        time.sleep(max(0.0, self.clock.now - (time.perf_counter() - self._started_wall)))
 
     def active_leaves(self) -> dict[str, str]:
         """Per agent the running leaf (the tip of its tree), for a status line."""
@@ -367,9 +402,12 @@ class Runner:
         }
 
     def close(self) -> None:
-        """Release the world (idempotent)."""
+        """Release the world and the hub's connections (idempotent)."""
         if self.world is not None:
             self.world.close()
+        close_hub = getattr(self.hub, "close", None)
+        if close_hub is not None:
+            close_hub()
 
 
 def _kind(node: py_trees.behaviour.Behaviour) -> str:
