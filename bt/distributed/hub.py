@@ -126,6 +126,7 @@ class ZenohBarrierHub(BarrierHub):
         self._seen: set[str] = set()  # agents whose token or state was ever seen
         self._known: dict[tuple[str, int], Outcome] = {}  # decided (by anyone), adopted or not
         self._inbox: list[list[Any]] = []  # decisions not adopted yet
+        self._unreported: list[list[Any]] = []  # decisions taken here, not yet sent with a state
         self._relay: list[list[Any]] = []  # /shared writes the coordinator has to relay (sim)
         self._coord_tick = -1  # highest tick announced by a coordinator
         self._arrival_seen: dict[tuple[str, int, str], float] = {}  # coordinator: when it saw an arrival
@@ -352,6 +353,7 @@ class ZenohBarrierHub(BarrierHub):
             decisions = self._decide(now)
             relay, self._relay = self._relay, []
             self._inbox.extend(decisions)
+            self._unreported.extend(decisions)
             if tick is not None:
                 self._coord_tick = max(self._coord_tick, tick)
         relay.sort(key=lambda w: (w[0], self._order(w[1])))
@@ -400,6 +402,9 @@ class ZenohBarrierHub(BarrierHub):
         data = self._own_state_json()
         data["shared"] = self.shared.publish_changes(self._tick)
         with self._cond:
+            # the decisions this process took since its last state go with it too: a successor that
+            # takes over when this agent ends learns them with the state that says so
+            data["decisions"], self._unreported = self._unreported, []
             self._states[self.agent] = _PeerState.from_json(data)
             if data["shared"] and self.clock_mode == "sim":
                 self._relay.extend([self._tick, self.agent, k, v] for k, v in data["shared"])
@@ -435,6 +440,7 @@ class ZenohBarrierHub(BarrierHub):
         if agent == self.agent or agent not in self.agents:
             return
         with self._cond:
+            self._take_decisions(data.get("decisions", []))
             self._states[agent] = _PeerState.from_json(data)
             self._seen.add(agent)
             if self.clock_mode == "sim":
@@ -446,16 +452,20 @@ class ZenohBarrierHub(BarrierHub):
         if data.get("from") == self.agent:
             return
         with self._cond:
-            for decision in data["decisions"]:
-                key = (decision[0], int(decision[1]))
-                if key not in self._known:
-                    self._known[key] = Outcome(bool(decision[2]), str(decision[3]))
-                    self._inbox.append(decision)
+            self._take_decisions(data["decisions"])
             if data.get("tick") is not None:
                 self._coord_tick = max(self._coord_tick, int(data["tick"]))
                 self.shared.queue_relayed(data.get("shared", []))
                 self._relay = [w for w in self._relay if w[0] >= int(data["tick"])]
             self._cond.notify_all()
+
+    def _take_decisions(self, decisions: list[list[Any]]) -> None:
+        """Record decisions taken elsewhere, to adopt at the next resolve (caller holds the lock)."""
+        for decision in decisions:
+            key = (decision[0], int(decision[1]))
+            if key not in self._known:
+                self._known[key] = Outcome(bool(decision[2]), str(decision[3]))
+                self._inbox.append(decision)
 
     def _on_history_query(self, query: Any) -> None:
         with self._cond:

@@ -206,21 +206,28 @@ Sequence:
   memory: true
   children:
     - FailureIsSuccess: {child: {Sync: {barrier: go, timeout: 0.3, child: {Log: {message: together}}}}}
-    - Wait: {duration: 1.0}
+    - FailureIsSuccess: {child: {Sync: {barrier: bye, timeout: 30.0, child: {Log: {message: bye}}}}}
+"""
+LATE_BOB = """
+Sequence:
+  memory: true
+  children:
+    - Sync: {barrier: go, child: {Log: {message: together}}}
+    - Sync: {barrier: bye, child: {Log: {message: bye}}}
 """
 
 
 def test_a_late_joiner(tmp_path):
     """bob starts after alice is waiting. Within alice's timeout they meet (on the shared sim clock bob
-    starts at the current shared tick, not 0); after it (alice, still up, goes on without him), bob reaches
-    a meeting that broke and fails at once with alice's reason."""
+    starts at the current shared tick, not 0); after it (alice, still up, waits at a second barrier), bob
+    reaches a meeting that broke and fails at once with alice's reason, which ends alice's wait too."""
     for run_index in range(RUNS):
         in_time = run_index % 2 == 0
         clock = "sim" if run_index % 4 == 0 else "wall"
         directory = tmp_path / str(run_index)
         directory.mkdir()
-        alice_tree = PATIENT if in_time else SHORT_PATIENCE
-        file = _write(directory, _scenario(["alice", "bob"], {"alice": alice_tree, "bob": WAITER},
+        trees = {"alice": PATIENT, "bob": WAITER} if in_time else {"alice": SHORT_PATIENCE, "bob": LATE_BOB}
+        file = _write(directory, _scenario(["alice", "bob"], trees,
                                            max_sim_time=2.0e4))
         run = Run(directory, file, ["alice", "bob"], clock, join_timeout=0.2)
         try:
@@ -241,8 +248,8 @@ def test_a_late_joiner(tmp_path):
                     assert bob_ticks[0] > 0
             else:
                 assert run.exit_code("bob") == 1 and run.exit_code("alice") == 0
-                bob_feedback = [r["feedback"]["bob/Sync[go]"] for r in run.records("bob")
-                                if "bob/Sync[go]" in r.get("feedback", {})]
+                bob_feedback = [r["feedback"]["bob/Sequence/Sync[go]"] for r in run.records("bob")
+                                if "bob/Sequence/Sync[go]" in r.get("feedback", {})]
                 assert bob_feedback and bob_feedback[-1].startswith("barrier 'go' broken: alice timed out after 0.3")
         finally:
             run.kill_all()
