@@ -581,6 +581,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     code = 0
     try:
+        batch.mark_running(args.out, len(episodes))
         batch.execute(todo, args.out, workers=args.workers, ray_address=args.ray, on_result=on_result,
                       should_stop=lambda: bool(stop_reason), episode_timeout=args.episode_timeout,
                       retry_crashed=args.retry_crashed, attempts_made=attempts_made)
@@ -598,6 +599,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
               f"{os.path.join(args.out, batch.EPISODES_FILE)}; run again with --resume", file=sys.stderr)
         return EXIT_FAILED
     finally:
+        batch.clear_running(args.out)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     planned = {e.key for e in episodes}
@@ -624,6 +626,12 @@ def cmd_report(args: argparse.Namespace) -> int:
         return EXIT_INVALID
     for path in written:
         print(f"wrote {path}")
+    from bt.batch import running_batch
+
+    running = running_batch(args.dir)
+    if running:
+        print(f"note: the batch in {args.dir} is still running (process {running['pid']}); "
+              f"this report covers the episodes recorded so far, of {running['planned']}")
     return 0
 
 
@@ -644,6 +652,13 @@ def _count(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError("expected 0 or more")
+    return value
+
+
+def _at_least_one(text: str) -> int:
+    value = _count(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError("expected 1 or more")
     return value
 
 
@@ -728,7 +743,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override for every episode (repeatable)")
     p.add_argument("--grid", action="append", default=[], metavar="PATH=V1,V2",
                    help="one axis of the parameter grid (repeatable: cartesian product)")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--workers", type=_at_least_one, default=os.cpu_count() or 1,
+                   help="local worker processes (on Ray: tasks at a time)")
     p.add_argument("--ray", metavar="ADDRESS", default=None,
                    help="run on Ray: 'local' starts a local instance, 'auto' joins a running cluster, or an address")
     p.add_argument("--out", required=True, help="batch directory (episodes.jsonl, traces/, summary.json)")

@@ -17,6 +17,7 @@ from bt.batch import (
     format_summary,
     latest_attempts,
     read_results,
+    running_batch,
     summarise,
     wilson_interval,
 )
@@ -126,11 +127,14 @@ def write_report(out: str) -> list[str]:
 
     total_ok = sum(r["success"] for r in rows)
     low, high = wilson_interval(total_ok, len(rows))
+    running = running_batch(out)
     markdown = [
         "# Batch report",
         "",
         f"{len(rows)} episodes, {total_ok} successful ({total_ok / len(rows):.0%}, 95 % CI [{low:.0%}, {high:.0%}]).",
         "",
+        *([f"The batch is still running (process {running['pid']}): {len(rows)} of {running['planned']} "
+           "episodes so far.", ""] if running else []),
         "```",
         format_summary(summaries),
         "```",

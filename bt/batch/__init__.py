@@ -38,18 +38,21 @@ from bt.batch.results import (
     ResultsFile,
     ResultsFormatError,
     ResultsWriteError,
+    clear_running,
     latest_attempts,
+    mark_running,
     read_results,
     repair,
+    running_batch,
 )
 from bt.batch.summary import Progress, SetSummary, format_summary, summarise, summary_json, wilson_interval
 from bt.batch.worker import Attempt
 
 __all__ = [
     "CONFIG_FILE", "EPISODES_FILE", "Attempt", "Episode", "Interrupted", "Progress", "RayLostError", "ResultsFile",
-    "ResultsFormatError", "ResultsWriteError", "SetSummary", "batch_config", "config_mismatch", "episode_key",
-    "execute", "failure_reason", "format_summary", "latest_attempts", "override_assignments", "parse_grid",
-    "parse_seeds", "plan", "read_results", "record_config", "repair", "resume_state", "run_episode",
+    "ResultsFormatError", "ResultsWriteError", "SetSummary", "batch_config", "clear_running", "config_mismatch", "episode_key",
+    "execute", "failure_reason", "format_summary", "latest_attempts", "mark_running", "override_assignments", "parse_grid",
+    "parse_seeds", "plan", "read_results", "record_config", "repair", "resume_state", "run_episode", "running_batch",
     "summarise", "summary_json", "will_retry", "wilson_interval",
 ]
 

@@ -16,6 +16,7 @@ from typing import Any
 from bt.batch.plan import episode_key
 
 EPISODES_FILE = "episodes.jsonl"
+RUNNING_FILE = "running.json"  # present while a bt batch writes into the folder
 
 
 class ResultsWriteError(Exception):
@@ -133,3 +134,27 @@ def latest_attempts(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         if key not in latest or row.get("attempt", 1) >= latest[key].get("attempt", 1):
             latest[key] = row
     return latest
+
+
+def mark_running(out: str, planned: int) -> None:
+    """Note in OUT that this process is running a batch of ``planned`` episodes (for ``bt report``)."""
+    with open(os.path.join(out, RUNNING_FILE), "w", encoding="utf-8") as handle:
+        json.dump({"pid": os.getpid(), "planned": planned}, handle)
+
+
+def clear_running(out: str) -> None:
+    try:
+        os.remove(os.path.join(out, RUNNING_FILE))
+    except FileNotFoundError:
+        pass
+
+
+def running_batch(out: str) -> dict[str, Any] | None:
+    """``{"pid", "planned"}`` of the batch still writing into OUT, or None (none, or its process is gone)."""
+    try:
+        with open(os.path.join(out, RUNNING_FILE), encoding="utf-8") as handle:
+            state = json.load(handle)
+        os.kill(int(state["pid"]), 0)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return state

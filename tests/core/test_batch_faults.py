@@ -167,9 +167,12 @@ def test_report_reads_a_batch_that_is_still_running(tmp_path):
         report = open(os.path.join(out, "report", "report.md"), encoding="utf-8").read()
         so_far = int(report.split("\n")[2].split()[0])
         assert 2 <= so_far < 6
+        assert f"The batch is still running (process {process.pid}): {so_far} of 6 episodes so far." in report
     finally:
         assert process.wait(120) == 0
     assert sorted(_attempts(out)) == list(range(6))
+    assert main(["report", out]) == 0
+    assert "still running" not in open(os.path.join(out, "report", "report.md"), encoding="utf-8").read()
 
 
 @pytest.fixture
@@ -208,3 +211,23 @@ def test_a_full_disk_stops_the_batch_clearly_and_resume_continues_after_space_is
     assert sorted(r["seed"] for r in rows) == list(range(40)) and all(r["success"] for r in rows)
     runs = _runs(tmp_path)
     assert all(runs[s] == 1 for s in recorded_before)  # what was recorded did not run again
+
+
+def test_a_result_line_the_full_disk_cuts_off_is_removed_again(small_disk):
+    path = str(small_disk / "episodes.jsonl")
+    with batch.ResultsFile(path) as sink:
+        sink.append({"seed": 0, "params": {}, "success": True})
+        before = open(path, "rb").read()
+        with open(small_disk / "filler", "wb", buffering=0) as filler:  # fill every page that is left
+            try:
+                while filler.write(b"\0" * 4096):
+                    pass
+            except OSError:
+                pass
+        with pytest.raises(batch.ResultsWriteError) as caught:  # 20 KB: part of it fits the file's last page
+            sink.append({"seed": 1, "params": {}, "success": True, "padding": "x" * 20000})
+        assert caught.value.no_space and caught.value.path == path and caught.value.recorded == 1
+        assert open(path, "rb").read() == before  # no partial line left behind
+        os.remove(small_disk / "filler")
+        sink.append({"seed": 1, "params": {}, "success": True})
+    assert [r["seed"] for r in batch.read_results(str(small_disk))] == [0, 1]
