@@ -161,6 +161,10 @@ def _merge_summaries(by_agent: dict[str, dict[str, Any]]) -> dict[str, Any]:
     for summary in summaries:
         roots.update(summary.get("roots", {}))
     reasons = {s["exit_reason"] for s in summaries}
+    per_agent = {  # fields keyed by agent: each process knows its own agent's
+        field: {a: s[field][a] for a, s in by_agent.items() if a in (s.get(field) or {})}
+        for field in ("blackboard", "robots") if any(field in s for s in summaries)
+    }
     return {
         "type": "summary",
         "ticks": max(s["ticks"] for s in summaries),
@@ -171,6 +175,7 @@ def _merge_summaries(by_agent: dict[str, dict[str, Any]]) -> dict[str, Any]:
         "criteria": {},
         "success": None,
         "failed_criteria": [],
+        **per_agent,
         "wall": {"seconds": max(s["wall"]["seconds"] for s in summaries),
                  "processes": {a: s["wall"] for a, s in by_agent.items()}},
     }

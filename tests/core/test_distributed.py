@@ -54,6 +54,7 @@ def test_handshake_gives_the_same_releases_in_one_process_and_in_processes(tmp_p
     assert merged[0]["agents"] == ["alice", "bob"] and set(merged[0]["nodes"]) == {"alice", "bob"}
     assert merged[-1]["roots"] == {"alice": "SUCCESS", "bob": "SUCCESS"}
     assert merged[-1]["ticks"] == read_trace(one)[-1]["ticks"]
+    assert merged[-1].get("blackboard") == read_trace(one)[-1].get("blackboard")
 
 
 SHARED_SCENARIO = """
