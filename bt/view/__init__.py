@@ -27,7 +27,7 @@ def render_page(model: dict[str, Any], video: dict[str, Any] | None = None) -> s
     if video is not None:
         data["video"] = video
     text = json.dumps(data, separators=(",", ":"), ensure_ascii=False)
-    text = text.replace("</", "<\\/")  # a string holding "</script>" must not end the data block
+    text = text.replace("<", "\\u003c")  # no "</script>" or "<!--" from the data can reach the HTML parser
     title = f"bt view: {model.get('scenario') or 'trace'} (seed {model.get('seed')})"
     page = _static("viewer.html")
     for key, value in (("__TITLE__", title.replace("<", "&lt;")), ("__CSS__", _static("viewer.css")),

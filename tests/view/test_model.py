@@ -3,6 +3,7 @@ self-contained; `bt view` writes it and rejects bad input."""
 
 from __future__ import annotations
 
+import json
 import re
 
 import cv2
@@ -61,11 +62,14 @@ def test_synthetic_trace_is_stored_as_changes():
 
 def test_page_is_self_contained_and_data_cannot_close_the_script(breaker_trace):
     model = build_model(read_trace(breaker_trace))
-    model["strings"].append("</script><script>alert(1)</script>")
+    hostile = "</script><!--<script>alert(1)</script>"
+    model["strings"].append(hostile)
     page = render_page(model)
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)
     assert "url(http" not in page and "@import" not in page
     assert page.count("</script>") == 2  # the data block and the viewer's script, nothing from the data
+    block = page.split('<script id="bt-data" type="application/json">', 1)[1].split("</script>", 1)[0]
+    assert "<" not in block and json.loads(block)["strings"][-1] == hostile
 
 
 def test_cli_writes_the_page_with_an_embedded_video(breaker_trace, tmp_path, capsys):
