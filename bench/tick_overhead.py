@@ -6,7 +6,8 @@ a Sequence of 100 leaves and a complete binary tree of 2047 nodes, each written 
 AlwaysSuccess: bt.nodes), against the same bare py_trees tree. The baseline is the same shape built
 from py_trees' own ``Success``/``Running`` behaviours and ticked by ``BehaviourTree.tick()``. Ours is the
 same shape written as a tree file, loaded, validated and built by ``bt``, ticked by :class:`bt.runner.Runner`
-in ``world: none`` with the trace off and on. All in one run; medians of several rounds; ratios printed.
+in ``world: none`` with the trace off and on. All in one run; medians of several rounds; ratios printed. Times are the process's CPU time
+(``time.process_time``), so other programs sharing the machine's cores do not enter the ratios.
 
 Run: ``python bench/tick_overhead.py [--ticks N] [--rounds R]``
 """
@@ -71,10 +72,10 @@ def time_bare(root: py_trees.behaviour.Behaviour, ticks: int) -> float:
     tree = py_trees.trees.BehaviourTree(root)
     tree.setup()
     tree.tick()
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(ticks):
         tree.tick()
-    return (time.perf_counter() - start) / ticks
+    return (time.process_time() - start) / ticks
 
 
 def time_ours(tree: dict | str, ticks: int, trace: bool, workdir: str) -> tuple[float, int]:
@@ -87,10 +88,10 @@ def time_ours(tree: dict | str, ticks: int, trace: bool, workdir: str) -> tuple[
     runner = Runner(scenario, trace_path=os.path.join(workdir, "trace.jsonl") if trace else None)
     runner.setup()
     runner.tick()
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(ticks):
         runner.tick()
-    elapsed = (time.perf_counter() - start) / ticks
+    elapsed = (time.process_time() - start) / ticks
     nodes = len(runner.trees[0].nodes)
     runner.close()
     return elapsed, nodes

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
-from bt.catalog import CONTROL
+from bt.catalog import all_controls
 from bt.errors import SpecErrors
 from bt.registry import PluginError, Registry, default_registry
 from bt.runner import EXIT_FAILED, EXIT_INVALID, Runner, RunResult
@@ -125,9 +125,9 @@ def cmd_convert(args: argparse.Namespace) -> int:
 # -- leaves ---------------------------------------------------------------------------------------------------
 def _control_dicts() -> list[dict[str, Any]]:
     rows = []
-    for tag, definition in CONTROL.items():
+    for definition in all_controls():  # BT.CPP's Sequence, Parallel... listed beside py_trees' of the same tag
         rows.append({
-            "tag": tag,
+            "tag": definition.tag,
             "kind": definition.kind,
             "summary": definition.doc,
             "params": [

@@ -295,7 +295,7 @@ class _Compiler:
         tests = [self._comparison(op) for op in ops]
         if len(tests) == 1:
             (left, right), test = operands, tests[0]
-            return self._tag(self._compare_two(left, right, test), "bool")
+            return self._tag(self._compare_two(left, right, test, ops[0]), "bool")
 
         def chain() -> bool:
             a = operands[0]()
@@ -308,10 +308,13 @@ class _Compiler:
 
         return self._tag(chain, "bool")
 
-    def _compare_two(self, left: Thunk, right: Thunk, test: Callable[[Any, Any], bool]) -> Thunk:
+    def _compare_two(self, left: Thunk, right: Thunk, test: Callable[[Any, Any], bool], op: str) -> Thunk:
         """``left OP right``, with a blackboard name against a literal read in one call."""
         left_info, right_info = self.info.get(id(left), ("",)), self.info.get(id(right), ("",))
         if left_info[0] == "name" and right_info[0] == "literal":
+            fast = _name_vs_literal(self.storage, left_info[1], left_info[2], op, right_info[1], test)
+            if fast is not None:
+                return fast
             storage, key, name, literal = self.storage, left_info[1], left_info[2], right_info[1]
 
             def name_vs_literal() -> bool:
@@ -409,3 +412,62 @@ class _Compiler:
             raise ScriptRuntimeError(f"'{op}' cannot combine {v.describe(old)} with {v.describe(value)}")
 
         return update
+
+
+def _name_vs_literal(storage: dict[str, Any], key: str, name: str, op: str, literal: Any,
+                     slow: Callable[[Any, Any], bool]) -> Thunk | None:
+    """``name OP literal`` in one call for the common cases (an int/float or str entry against a literal of its
+    kind); every other case goes through ``slow``, the general comparison. None: no fast form."""
+
+    def missing() -> ScriptRuntimeError:
+        return ScriptRuntimeError(f"'{name}' is not on the blackboard ({key})")
+
+    if isinstance(literal, str) and op in ("==", "!="):
+        equal = op == "=="
+
+        def string_test() -> bool:
+            try:
+                value = storage[key]
+            except KeyError:
+                raise missing() from None
+            if type(value) is str:
+                return (value == literal) is equal
+            return slow(value, literal)
+
+        return string_test
+    if type(literal) not in (int, float) or op in ("==", "!="):
+        return None  # numbers are equal within an epsilon: the general path
+    numbers = (int, float)
+    if op == ">":
+        def greater() -> bool:
+            try:
+                value = storage[key]
+            except KeyError:
+                raise missing() from None
+            return value > literal if type(value) in numbers else slow(value, literal)
+        return greater
+    if op == "<":
+        def less() -> bool:
+            try:
+                value = storage[key]
+            except KeyError:
+                raise missing() from None
+            return value < literal if type(value) in numbers else slow(value, literal)
+        return less
+    if op == ">=":
+        def greater_equal() -> bool:
+            try:
+                value = storage[key]
+            except KeyError:
+                raise missing() from None
+            return value >= literal if type(value) in numbers else slow(value, literal)
+        return greater_equal
+
+    def less_equal() -> bool:
+        try:
+            value = storage[key]
+        except KeyError:
+            raise missing() from None
+        return value <= literal if type(value) in numbers else slow(value, literal)
+
+    return less_equal

@@ -167,3 +167,45 @@ def test_writing_a_literal_remapped_by_a_subtree_is_a_load_error(tmp_path):
               main: {SubTree: {ID: inner, limit: 5}}
               inner: {Script: {code: "limit := 2"}}
             """)
+
+
+def test_enums_registered_by_a_leaf_reach_scripts_and_switches(tmp_path):
+    from py_trees.common import Status
+    from py_trees.ports import PortInformation
+
+    from bt.ports import Leaf
+    from tests.core import btcpp_helpers
+
+    class Paint(Leaf, register=False):
+        """Write a colour (an IntEnum the leaf registers for scripts)."""
+
+        INPUT_PORTS: dict[str, PortInformation] = {}
+        OUTPUT_PORTS = {"color": PortInformation(object, required=True)}
+        SCRIPT_ENUMS = Color
+
+        def update(self) -> Status:
+            self._set_output("color", Color.BLUE)
+            return Status.SUCCESS
+
+    plain = btcpp_helpers.registry
+    try:
+        btcpp_helpers.registry = lambda: (lambda reg: (reg.register(Paint, "test"), reg)[1])(plain())
+        run_tree = Run(tmp_path, """
+            Sequence:
+              children:
+                - Paint: {color: "{c}"}
+                - ScriptCondition: {code: "c == BLUE && c != RED"}
+                - Script: {code: "n := RED + BLUE"}
+                - Switch2:
+                    variable: "{c}"
+                    case_1: RED
+                    case_2: BLUE
+                    children:
+                      - Script: {code: "hit := 'red'"}
+                      - Script: {code: "hit := 'blue'"}
+                      - AlwaysFailure
+            """)
+    finally:
+        btcpp_helpers.registry = plain
+    assert run_tree.tick() == "SUCCESS"
+    assert run_tree["n"] == 3 and run_tree["hit"] == "blue"
