@@ -1061,6 +1061,13 @@ def _script_location(y: Y, line: int, column: int) -> Location:
     loc = y.loc
     if loc.line <= 0:
         return loc
+    if y.chars and isinstance(y.value, str):  # an XML attribute: entities (&amp;, &lt;) make columns uneven
+        lines = y.value.split("\n")
+        index = sum(len(text) + 1 for text in lines[:line - 1]) + column - 1
+        if 0 <= index < len(y.chars):
+            return y.chars[index]
+        last = y.chars[-1]
+        return Location(last.file, last.line, last.col + 1)
     if y.style in ("|", ">"):
         return Location(loc.file, loc.line + line, column)
     if line == 1:

@@ -58,6 +58,8 @@ class Element:
     loc: Location
     attr_locs: dict[str, Location]  # where each attribute's value starts (its opening quote)
     name_locs: dict[str, Location] = field(default_factory=dict)  # where each attribute's name starts
+    quotes: dict[str, str] = field(default_factory=dict)  # each attribute's quote character
+    char_locs: dict[str, tuple[Location, ...]] = field(default_factory=dict)  # each value character's place
     children: list[Element] = field(default_factory=list)
 
 
@@ -97,6 +99,10 @@ def parse_xml(data: bytes, file: str) -> Element:
             name = match.group(1).decode("utf-8", "replace")
             element.attr_locs[name] = location(match.start(2))
             element.name_locs[name] = location(match.start(1))
+            element.quotes[name] = chr(data[match.start(2)])
+            chars = _value_chars(data, match.start(2) + 1, match.end(2) - 1, location)
+            if name in attrs and len(chars) == len(attrs[name]):
+                element.char_locs[name] = chars
             position = match.end()
         (stack[-1].children if stack else found).append(element)
         stack.append(element)
@@ -129,6 +135,29 @@ def parse_xml(data: bytes, file: str) -> Element:
     except RecursionError:
         raise SpecErrors([SpecError(Location(file), "the document nests too deeply")]) from None
     return found[0]
+
+
+_REFERENCE_RE = re.compile(rb"&(?:#[0-9]+|#x[0-9a-fA-F]+|[A-Za-z_][A-Za-z0-9._-]*);")
+
+
+def _value_chars(data: bytes, start: int, end: int, location: Any) -> tuple[Location, ...]:
+    """Where each character of a decoded attribute value is written: an entity or character reference
+    (``&amp;``, ``&#10;``) is one character, written where its ``&`` is."""
+    found: list[Location] = []
+    i = start
+    while i < end:
+        reference = _REFERENCE_RE.match(data, i, end)
+        if reference:
+            found.append(location(i))
+            i = reference.end()
+            continue
+        width = 1
+        while i + width < end and (data[i + width] & 0xC0) == 0x80:  # the rest of a UTF-8 character
+            width += 1
+        if data[i:i + 2] != b"\r\n":  # expat reads CR LF as one character
+            found.append(location(i))
+        i += width
+    return tuple(found)
 
 
 def _syntax_hint(data: bytes, line_starts: list[int], exc: expat.ExpatError) -> tuple[int, str]:
@@ -276,7 +305,12 @@ class _Reader:
         locs: dict[str, Location] = {}
 
         def put(key: str, value: Any) -> None:
-            body[key] = _located(value, attr_locs.get(key, element.loc))
+            located = _located(value, attr_locs.get(key, element.loc))
+            if isinstance(located.value, str) and key in element.quotes:
+                located.style = element.quotes[key]
+                if located.value == element.attrs.get(key):
+                    located.chars = element.char_locs.get(key)
+            body[key] = located
             locs[key] = element.name_locs.get(key, element.loc)
 
         if "name" in attrs:

@@ -44,6 +44,7 @@ class Y:
     loc: Location
     key_locs: dict[str, Location] = field(default_factory=dict)
     style: str | None = None  # a scalar's YAML style: None (plain), "'", '"', "|" or ">"
+    chars: tuple[Location, ...] | None = None  # an XML attribute's: where each character of the value is written
 
     @property
     def is_map(self) -> bool:

@@ -156,6 +156,24 @@ XML_CASES = {
         <root BTCPP_format="4"><BehaviorTree ID="t"><Inverter/></BehaviorTree></root>
         """,
         "t.xml:1:45: error: main/Inverter: a decorator ('Inverter') takes exactly one child, got 0", ""),
+    "bad_script": (
+        """
+        <root BTCPP_format="4">
+          <BehaviorTree ID="t">
+            <Script code="a := 1; b := := 2"/>
+          </BehaviorTree>
+        </root>
+        """,
+        "t.xml:3:32: error: main/Script: script 'a := 1; b := := 2': unexpected ':='", ""),
+    "bad_script_after_entities": (
+        """
+        <root BTCPP_format="4">
+          <BehaviorTree ID="t">
+            <AlwaysSuccess _skipIf="a &gt; &gt; 1"/>
+          </BehaviorTree>
+        </root>
+        """,
+        "t.xml:3:36: error: main/AlwaysSuccess: script 'a > > 1': unexpected '>'", ""),
     "empty_document": ("", "t.xml:1:1: error: XML syntax error: no element found", ""),
     "unknown_encoding": ('<?xml version="1.0" encoding="utf-9"?><root/>', "t.xml:1:1: error: XML declaration: unknown "
                          "encoding", "UTF-8"),
