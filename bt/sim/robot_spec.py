@@ -92,7 +92,7 @@ def check_urdf_robot(y: Any, agent: str, scenario_dir: str | None, report: Calla
         return node
 
     gripper_joints: list[str] = []
-    gripper = check_section("gripper", {"joints", "open", "closed", "force"})
+    gripper = check_section("gripper", {"joints", "open", "closed", "force", "friction"})
     if gripper is not None:
         for required in ("joints", "open", "closed"):
             if required not in gripper.value:
@@ -105,6 +105,9 @@ def check_urdf_robot(y: Any, agent: str, scenario_dir: str | None, report: Calla
                 and (not gripper.value[key].is_seq or len(gripper.value[key].value) == len(gripper_joints))
             ):
                 err(gripper.value[key].loc, f"gripper.{key} is one position or one per gripper joint (rad or m)")
+        friction = gripper.value.get("friction")
+        if friction is not None and not (_numbers(friction, 1) and friction.plain() >= 0):
+            err(friction.loc, "gripper.friction is a friction coefficient >= 0")
         force = gripper.value.get("force")
         if force is not None and not (_numbers(force, 1) and force.plain() > 0):
             err(force.loc, "gripper.force is a force limit > 0 (N or N m)")

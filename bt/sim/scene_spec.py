@@ -17,7 +17,8 @@
 
 Each object has exactly one shape: ``box`` (full size [x, y, z] m), ``sphere`` (radius m), ``cylinder``
 ([radius, height] m), ``urdf`` or ``mesh`` (a path, relative to the scenario file or in pybullet_data,
-scaled by ``size``). ``noise`` perturbs the pose per seed (uniform +- m in x and y, +- deg of yaw) from the
+scaled by ``size``). ``goal: {position, tolerance}`` adds the criterion ``<name>_to_goal_m`` (the run
+succeeds when the object ends within tolerance). ``noise`` perturbs the pose per seed (uniform +- m in x and y, +- deg of yaw) from the
 world's generator. ``report`` has the signature of the loader's ``_err(loc, message, path, hint)``.
 """
 
@@ -30,7 +31,7 @@ from bt.errors import suggestion
 from bt.sim.urdf import resolve_urdf_path
 
 SHAPES = ("box", "sphere", "cylinder", "urdf", "mesh")
-OBJECT_KEYS = {"name", *SHAPES, "size", "position", "yaw_deg", "fixed", "mass", "colour", "friction", "noise"}
+OBJECT_KEYS = {"name", *SHAPES, "size", "position", "yaw_deg", "fixed", "mass", "colour", "friction", "noise", "goal"}
 CAMERA_KEYS = {"name", "position", "target", "fov", "size", "near", "far", "depth_noise"}
 SHAPE_SIZES = {"box": 3, "sphere": 1, "cylinder": 2}
 
@@ -105,6 +106,13 @@ def check_declared_objects(y: Any, base_dir: str, report: Callable[..., Any]) ->
         ):
             if key in values and not check(plain[key]):
                 report(values[key].loc, message, path)
+        goal = values.get("goal")
+        if goal is not None and not (goal.is_map and set(goal.value) <= {"position", "tolerance"}
+                                     and _numbers(plain["goal"].get("position"), 3)
+                                     and _numbers(plain["goal"].get("tolerance", 0.02), 1)
+                                     and plain["goal"].get("tolerance", 0.02) > 0):
+            report(goal.loc, "goal is {position: [x, y, z] (m), tolerance: m > 0}: the run succeeds when the "
+                   "object ends within tolerance of it", path)
         noise = values.get("noise")
         if noise is not None:
             if not noise.is_map:

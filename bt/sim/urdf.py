@@ -28,6 +28,8 @@ class UrdfJoint:
     child: str
     lower: float
     upper: float
+    #: ``(joint, multiplier, offset)`` when the joint mimics another: q = multiplier * q_joint + offset.
+    mimic: tuple[str, float, float] | None = None
 
 
 @dataclass
@@ -119,7 +121,12 @@ def read_urdf(path: str) -> UrdfDescription:
         except ValueError as exc:
             raise UrdfError(f"{path}: joint {element.get('name')!r}: bad limit: {exc}") from None
         name = element.get("name", "")
-        joints[name] = UrdfJoint(name, kind, parent.get("link", ""), child.get("link", ""), lower, upper)
+        mimic_element = element.find("mimic")
+        mimic = None
+        if mimic_element is not None and mimic_element.get("joint"):
+            mimic = (mimic_element.get("joint"), float(mimic_element.get("multiplier", 1.0)),
+                     float(mimic_element.get("offset", 0.0)))
+        joints[name] = UrdfJoint(name, kind, parent.get("link", ""), child.get("link", ""), lower, upper, mimic)
     children = {j.child for j in joints.values()}
     roots = [link for link in links if link not in children]
     if not links or not roots:

@@ -137,6 +137,8 @@ class World:
         self._cameras: dict[str, Camera] = {}
         self._recorders: list[Recorder] = []
         self._closers: list[Callable[[], None]] = []
+        #: Declared objects' goals: name -> (position (m), tolerance (m)); success needs each met.
+        self.object_goals: dict[str, tuple[np.ndarray, float]] = {}
         self._closed = False
         self._ready = False
         self._egl_plugin = -1
@@ -169,6 +171,10 @@ class World:
                 from bt.sim.declared_scene import add_declared_cameras, add_declared_objects
 
                 add_declared_objects(self, list(objects or []))
+                self.object_goals = {
+                    o["name"]: (np.asarray(o["goal"]["position"], dtype=float), float(o["goal"].get("tolerance", 0.02)))
+                    for o in objects or [] if "goal" in o
+                }
                 add_declared_cameras(self, list(cameras or []))
         except BaseException:
             self.close()
@@ -399,16 +405,29 @@ class World:
         self.scene.record_estimate(name, position, self.sim_time)
 
     def criteria(self) -> dict:
-        """The scene's success criteria measured so far (JSON-serialisable)."""
-        return self.scene.criteria()
+        """The scene's success criteria measured so far, and the declared objects' goals (JSON-serialisable)."""
+        criteria = dict(self.scene.criteria())
+        for name, (goal, _) in self.object_goals.items():
+            position = self.ground_truth_pose(name)[0]
+            criteria[f"{name}_to_goal_m"] = round(float(np.linalg.norm(position - goal)), 4)
+        return criteria
 
     def success(self) -> bool | None:
-        """The scene's verdict, None when the scene has no criteria."""
-        return self.scene.success()
+        """The scene's verdict and every declared goal met; None when there are neither criteria nor goals."""
+        verdict = self.scene.success()
+        if not self.object_goals:
+            return verdict
+        return verdict is not False and not self._failed_goals()
+
+    def _failed_goals(self) -> list[str]:
+        criteria = self.criteria()
+        return [f"{name}_to_goal_m" for name, (_, tolerance) in self.object_goals.items()
+                if criteria[f"{name}_to_goal_m"] > tolerance]
 
     def failed_criteria(self) -> list[str]:
-        """The criteria that keep the scene's verdict from being true."""
-        return self.scene.failed_criteria()
+        """The criteria that keep the scene's verdict (or a declared goal) from being true."""
+        scene_failed = self.scene.failed_criteria() if self.scene.success() is False else []
+        return [*scene_failed, *self._failed_goals()] if self.object_goals else self.scene.failed_criteria()
 
     # ---------------------------------------------------------------- recording
     def start_recording(self, path: str, fps: float = 30.0, size: tuple[int, int] = (640, 480),

@@ -33,6 +33,8 @@ class GripperConfig:
     open: tuple[float, ...]
     closed: tuple[float, ...]
     force: float = DEFAULT_GRIPPER_FORCE
+    #: Lateral friction coefficient of the links the gripper joints move (None: the URDF's).
+    friction: float | None = None
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,7 @@ def robot_config(spec: dict[str, Any], base_dir: str | None = None) -> RobotConf
             _floats(g["open"], len(joints), "gripper.open"),
             _floats(g["closed"], len(joints), "gripper.closed"),
             float(g.get("force", DEFAULT_GRIPPER_FORCE)),
+            float(g["friction"]) if g.get("friction") is not None else None,
         )
     if spec.get("arm") is not None:
         a = spec["arm"]

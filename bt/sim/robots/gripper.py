@@ -8,8 +8,6 @@ position motors are force-limited. :class:`Gripper` is a mixin of :class:`bt.sim
 
 from __future__ import annotations
 
-import numpy as np
-
 from bt.sim.robots.config import GripperConfig
 
 
@@ -28,9 +26,11 @@ class Gripper:
         limit = gripper.force if force is None else float(force)
         if not limit > 0:
             raise ValueError(f"robot {self.name!r}: gripper force must be > 0, got {limit}")
+        followers = getattr(self, "mimic_joints", {})  # geared to their leader: no motor of their own
         targets = {
             name: opened + fraction * (closed - opened)
             for name, opened, closed in zip(gripper.joints, gripper.open, gripper.closed, strict=True)
+            if name not in followers
         }
         self.set_joint_position_targets(targets, max_efforts=dict.fromkeys(gripper.joints, limit))
 
@@ -43,9 +43,12 @@ class Gripper:
         self._drive_gripper(1.0, force)
 
     def gripper_closure(self) -> float:
-        """How far the gripper is closed: 0 open, 1 closed (mean over its joints of the measured fraction)."""
+        """How far the gripper is closed, 0 open to 1 closed, measured on its first joint.
+
+        The first configured joint is the driving one: on a linkage gripper the others keep turning after
+        the fingers meet an object (pybullet does not close the linkage's loop), so they do not measure it.
+        """
         gripper = self._require_gripper()
-        positions = self.joint_positions(list(gripper.joints))
-        opened, closed = np.array(gripper.open), np.array(gripper.closed)
-        span = np.where(np.abs(closed - opened) > 1e-12, closed - opened, 1.0)
-        return float(np.mean((positions - opened) / span))
+        position = float(self.joint_positions([gripper.joints[0]])[0])
+        span = gripper.closed[0] - gripper.open[0]
+        return (position - gripper.open[0]) / span if abs(span) > 1e-12 else 0.0

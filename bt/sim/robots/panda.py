@@ -43,6 +43,8 @@ class Panda(UrdfRobot):
     FIXED_BASE: ClassVar[bool] = True
     END_EFFECTOR: ClassVar[str] = "panda_grasptarget"
     arm = ArmConfig(tuple(ARM_JOINTS), "panda_grasptarget")
+    #: The finger coupling below is the Panda's own (a force-limited gear, the hand's rack).
+    COUPLE_MIMIC_JOINTS: ClassVar[bool] = False
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "gripper_force": OptionSpec(
             float,

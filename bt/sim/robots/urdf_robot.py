@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+import pybullet as p
 
 from bt.sim.camera import Camera, up_vector
 from bt.sim.collision import ConfigurationChecker
@@ -31,6 +32,9 @@ class UrdfRobot(Gripper, Robot):
 
     MODEL: ClassVar[str] = "urdf"
     CONFIG: ClassVar[RobotConfig | None] = None
+    #: Couple the URDF's <mimic> joints to the joints they follow with gear constraints (pybullet ignores
+    #: <mimic>); a mimic joint then has no motor of its own.
+    COUPLE_MIMIC_JOINTS: ClassVar[bool] = True
 
     def __init__(self, world: Any, name: str, base: Any, options: dict, config: RobotConfig | None = None) -> None:
         config = config if config is not None else self.CONFIG
@@ -46,6 +50,13 @@ class UrdfRobot(Gripper, Robot):
         if config.arm is not None:
             self.link_index(config.arm.end_effector)
         self._reset_home()
+        self.mimic_joints: dict[str, tuple[str, float, float]] = {}
+        if self.COUPLE_MIMIC_JOINTS:
+            self._couple_mimic_joints()
+        if self.gripper is not None and self.gripper.friction is not None:
+            for link in self.links_moved_by(list(self.gripper.joints)):
+                p.changeDynamics(self.body_id, link, lateralFriction=self.gripper.friction,
+                                 physicsClientId=self._client)
         self._add_cameras()
 
     @classmethod
@@ -65,6 +76,25 @@ class UrdfRobot(Gripper, Robot):
         if self.gripper is not None:
             positions.update(zip(self.gripper.joints, self.gripper.open, strict=True))
         self.reset_joint_positions(positions)
+
+    def _couple_mimic_joints(self) -> None:
+        """A JOINT_GEAR constraint per <mimic> joint: its velocity follows the leader's times the multiplier."""
+        from bt.sim.urdf import read_urdf
+
+        for joint in read_urdf(self.config.urdf).joints.values():
+            if joint.mimic is None or joint.name not in self.joint_names or joint.mimic[0] not in self.joint_names:
+                continue
+            leader, multiplier, _ = joint.mimic
+            constraint = p.createConstraint(
+                self.body_id, self.joint(leader).index, self.body_id, self.joint(joint.name).index,
+                jointType=p.JOINT_GEAR, jointAxis=[1, 0, 0], parentFramePosition=[0, 0, 0],
+                childFramePosition=[0, 0, 0], physicsClientId=self._client,
+            )  # fmt: skip
+            p.changeConstraint(constraint, gearRatio=-multiplier, erp=0.2, maxForce=10.0 * self.joint(leader).max_effort,
+                               physicsClientId=self._client)
+            p.setJointMotorControl2(self.body_id, self.joint(joint.name).index, p.VELOCITY_CONTROL, force=0.0,
+                                    physicsClientId=self._client)
+            self.mimic_joints[joint.name] = joint.mimic
 
     def _add_cameras(self) -> None:
         transform = self.transform_base_to_world()
