@@ -343,7 +343,8 @@ class _Reader:
                 param = control.params.get(key)
                 put(key, _typed(_same_name(key, text), param.type) if param is not None else text)
             structural = "child" if control.kind == "decorator" else "children"
-            body[structural] = Y(kids, kids_loc)
+            one_child = control.kind == "decorator" and len(kids) == 1
+            body[structural] = kids[0] if one_child else Y(kids, kids_loc)  # else the loader counts them
             locs[structural] = kids_loc
         elif tag in self.registry:
             leaf = self.registry[tag]
