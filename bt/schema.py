@@ -595,7 +595,7 @@ def _urdf_robot_def() -> dict[str, Any]:
     camera["properties"]["fov"] = {**camera["properties"]["fov"], "exclusiveMinimum": 0, "exclusiveMaximum": 180}
     camera["anyOf"] = [{"required": ["link"], "not": {"anyOf": [{"required": ["position"]}, {"required": ["target"]}]}},
                        {"required": ["position", "target"], "not": {"required": ["link"]}}]
-    gripper = _config_schema(GripperConfig, ("joints", "open", "closed", "force"), URDF_REQUIRED["gripper"])
+    gripper = _config_schema(GripperConfig, ("joints", "open", "closed", "force", "friction"), URDF_REQUIRED["gripper"])
     gripper["properties"]["force"] = {**gripper["properties"]["force"], "exclusiveMinimum": 0}
     arm = _config_schema(ArmConfig, ("joints", "end_effector"), [])
     robot = _config_schema(RobotConfig, ROBOT_KEYS, URDF_REQUIRED["robot"])
