@@ -118,12 +118,6 @@ class UrdfRobot(Gripper, Robot):
             raise ValueError(f"robot {self.name!r} has no arm")
         return self.transform_link_to_world(self.arm.end_effector)
 
-    def arm_positions(self) -> np.ndarray:
-        """Arm joint positions (rad or m) in ``arm.joints`` order."""
-        if self.arm is None:
-            raise ValueError(f"robot {self.name!r} has no arm")
-        return self.joint_positions(list(self.arm.joints))
-
     def configuration_checker(self, joints: list[str] | None = None) -> ConfigurationChecker:
         """A collision checker of configurations of ``joints`` (default the arm's) against the static cell.
 
