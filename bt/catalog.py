@@ -279,6 +279,10 @@ _btcpp(ControlDef(
     "ParallelAll", "composite", "BT.CPP: run every child to completion; FAILURE when at least max_failures "
     "failed, else SUCCESS.",
     {"max_failures": Param(int, 1, "failures that make the node fail; negative: children + 1 + count")}))
+_btcpp(ControlDef(
+    "TryCatch", "composite", "BT.CPP: the first children run as a Sequence (the try block); when one fails the "
+    "last child (the catch block) runs and the node FAILS once it completes.",
+    {"catch_on_halt": Param(bool, False, "tick the catch child once when the node is halted during the try block")}))
 _btcpp(ControlDef("IfThenElse", "composite", "BT.CPP: 2 or 3 children; if the first succeeds tick the second, "
                   "else the third (or FAIL with two children)."))
 _btcpp(ControlDef("WhileDoElse", "composite", "BT.CPP: 2 or 3 children; the first is re-ticked every tick: while "

@@ -1027,6 +1027,9 @@ class Loader:
     def _check_btcpp_control(self, spec: NodeSpec, key_locs: dict[str, Location], loc: Location) -> None:
         """The rules BT.CPP enforces when it builds or first ticks a built-in control node."""
         tag, count, path = spec.tag, len(spec.children), spec.path
+        if tag == "TryCatch" and count < 2:
+            self._err(loc, f"'TryCatch' takes at least 2 children (the try block, then the catch child), got {count}",
+                      path)
         if tag in ("IfThenElse", "WhileDoElse") and count not in (2, 3):
             self._err(loc, f"'{tag}' takes 2 or 3 children (condition, then, optional else), got {count}", path)
         if tag.startswith("Switch") and tag[6:].isdigit():

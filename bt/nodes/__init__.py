@@ -30,6 +30,7 @@ from bt.nodes.set_blackboard import SetBlackboard
 from bt.nodes.sleep import Sleep
 from bt.nodes.switch import Switch
 from bt.nodes.timeout import Timeout
+from bt.nodes.try_catch import TryCatch
 from bt.nodes.unset_blackboard import UnsetBlackboard
 from bt.nodes.while_do_else import WhileDoElse
 
@@ -41,5 +42,5 @@ __all__ = [
     "ForceSuccess", "IfThenElse", "KeepRunningUntilFailure", "Loop", "Parallel", "ParallelAll", "Precondition",
     "ReactiveFallback", "ReactiveSequence", "Repeat", "RetryUntilSuccessful", "RunOnce", "Script",
     "ScriptCondition", "Sequence", "SequenceWithMemory", "SetBlackboard", "Sleep", "Switch", "Timeout",
-    "UnsetBlackboard", "WhileDoElse",
+    "TryCatch", "UnsetBlackboard", "WhileDoElse",
 ]

@@ -46,6 +46,8 @@ def build_btcpp(tag: str, name: str, params: dict[str, Any], children: list[py_t
         return nodes.Parallel(name, children, params["success_count"], params["failure_count"])
     if tag == "ParallelAll":
         return nodes.ParallelAll(name, children, params["max_failures"])
+    if tag == "TryCatch":
+        return nodes.TryCatch(name, children, params["catch_on_halt"])
     if tag.startswith("Switch") and tag[6:].isdigit():
         cases = tuple(_input(params[f"case_{i}"]) for i in range(1, int(tag[6:]) + 1))
         return nodes.Switch(name, children, _input(params["variable"]), cases, enums)

@@ -486,3 +486,46 @@ def test_py_trees_names_still_work_next_to_btcpp_ones(tmp_path):
             - Parallel: {policy: success_on_all, children: [Succeed, Succeed]}
         """)
     assert run.until_done() == "SUCCESS"
+
+
+# -- TryCatch (gtest_try_catch.cpp) -----------------------------------------------------------------------
+@pytest.mark.parametrize("catch", ["AlwaysSuccess", "AlwaysFailure"])
+def test_try_catch_runs_the_catch_child_and_fails_whatever_it_returns(tmp_path, catch):
+    run = Run(tmp_path, f"""
+        TryCatch:
+          children:
+            - Script: {{code: "tried := 1"}}
+            - AlwaysFailure
+            - Sequence: {{children: [{{Script: {{code: "caught := 1"}}}}, {catch}]}}
+        """)
+    assert run.tick() == "FAILURE" and run["tried"] == 1 and run["caught"] == 1
+
+
+def test_try_catch_succeeds_without_running_the_catch_child(tmp_path):
+    run = Run(tmp_path, 'TryCatch: {children: [{Probe: {label: t, ticks: 2}}, {Probe: {label: catch}}]}')
+    assert [run.tick(), run.tick()] == ["RUNNING", "SUCCESS"]
+    assert run.events == ["t:start", "t:SUCCESS"]
+
+
+def test_try_catch_catch_on_halt(tmp_path):
+    run = Run(tmp_path, """
+        ReactiveSequence:
+          children:
+            - ScriptCondition: {code: "go"}
+            - TryCatch:
+                catch_on_halt: true
+                children:
+                  - Probe: {label: work, ticks: 10}
+                  - Script: {code: "cleaned := true"}
+        """, {"go": True})
+    assert run.tick(2) == "RUNNING"
+    import py_trees
+
+    py_trees.blackboard.Blackboard.storage["/a/go"] = False
+    assert run.tick() == "FAILURE"
+    assert run["cleaned"] is True and "work:halt" in run.events
+
+
+def test_try_catch_needs_two_children(tmp_path):
+    with pytest.raises(SpecErrors, match="'TryCatch' takes at least 2 children"):
+        Run(tmp_path, "TryCatch: {children: [AlwaysSuccess]}")
