@@ -175,7 +175,8 @@ def search_episode(seed: int, eigen: dict, eigen_entry_iterations: int = 0) -> d
             for leaf in entangles:
                 linked = np.asarray(leaf.search.linked_nodes, dtype=int)
                 if linked.size:
-                    keep = leaf._preliminary_with_partners(leaf.search.chains[linked])
+                    leaf.goal.plans = py_trees.blackboard.Blackboard.get("/shared/team").partner_plans(leaf.agent_name)
+                    keep = leaf.goal.preliminary_with_plans(leaf.search.chains[linked])
                     good.append(leaf.search.configs[linked[keep]])
         return {
             "seed": seed,

@@ -32,14 +32,15 @@ import numpy as np
 import pybullet_data
 import yaml
 
-from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_world
-from behaviours.pick_place.common import pose_down
+from behaviours.pick_place.collision import boxes_from_world
 from bt import batch
 from bt.sim import World
 from skills.control.ik import solve_ik
 from skills.control.model import ArmModel
+from skills.planning.goal import pose_down
 from skills.planning.problems import PlanningProblem
 from skills.planning.rrt import plan_rrt_connect
+from skills.planning.workcell import HeldObject, WorkcellChecker
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIO = os.path.join(ROOT, "trees", "pick_and_place.yaml")

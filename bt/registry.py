@@ -112,6 +112,17 @@ class LeafInfo:
         }
 
 
+def is_leaf_class(obj: Any) -> bool:
+    """Whether ``obj`` is a leaf class: a py_trees Behaviour with ``PortsMixin`` ports declared on it."""
+    return (
+        inspect.isclass(obj)
+        and issubclass(obj, PortsMixin)
+        and issubclass(obj, py_trees.behaviour.Behaviour)
+        and hasattr(obj, "INPUT_PORTS")
+        and hasattr(obj, "OUTPUT_PORTS")
+    )
+
+
 def tag_of(cls: type) -> str:
     """The tag a leaf class registers under."""
     return str(getattr(cls, "TAG", cls.__name__))
@@ -142,13 +153,7 @@ class Registry:
             PluginError: When the class is not a ports-enabled py_trees behaviour, or its tag is taken by
                 another class.
         """
-        if not (
-            inspect.isclass(cls)
-            and issubclass(cls, PortsMixin)
-            and issubclass(cls, py_trees.behaviour.Behaviour)
-            and hasattr(cls, "INPUT_PORTS")
-            and hasattr(cls, "OUTPUT_PORTS")
-        ):
+        if not is_leaf_class(cls):
             raise PluginError(f"{source}: {cls!r} is not a PortsMixin + py_trees Behaviour class with declared ports")
         tag = tag_of(cls)
         from bt.catalog import CONTROL
@@ -225,15 +230,11 @@ def _leaf_classes(provided: Any, source: str) -> Iterable[type]:
     if inspect.ismodule(provided):
         if hasattr(provided, "LEAVES"):
             return list(provided.LEAVES)
-        found = [
+        return [
             obj
             for _, obj in inspect.getmembers(provided, inspect.isclass)
-            if obj.__module__ == provided.__name__
-            and issubclass(obj, PortsMixin)
-            and issubclass(obj, py_trees.behaviour.Behaviour)
-            and hasattr(obj, "INPUT_PORTS")
+            if obj.__module__ == provided.__name__ and is_leaf_class(obj)
         ]
-        return found
     if inspect.isclass(provided):
         return [provided]
     if callable(provided):

@@ -1,6 +1,6 @@
 """Synchronization between agents: barriers and the ``Sync`` decorator.
 
-Semantics (design §3):
+Semantics (docs/design.md, the team protocol):
 
 - ``start``: on its first tick an agent *arrives* and the node returns RUNNING without ticking its child.
   The barrier releases at the first global tick after the last party arrived; in that tick every party

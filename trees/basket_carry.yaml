@@ -1,4 +1,4 @@
-# The main demo (seed 000 §V): two NAO-like humanoids scan a basket from their observing poses, walk to
+# The main demo (Marzinotto et al., "Cooperative Grasping Through Topological Object Representation", §V): two NAO-like humanoids scan a basket from their observing poses, walk to
 # it, hook its handle with one forearm each (topological search, secure entanglement across agents),
 # stand up together, carry it 1.3 m in formation and set it down.
 #   bt run trees/basket_carry.yaml --record basket.mp4
@@ -13,7 +13,7 @@ world:
   physics_hz: 120
   tick_hz: 20
   max_sim_time: 90
-  # Carried by both robots' arms (design §8 plus): each robot's arms give >= 8 % of the lifted basket's upward
+  # Carried by both robots' arms: each robot's arms give >= 8 % of the lifted basket's upward
   # support (a one-robot carry gives < 2 %; measured 10-49 % over seeds 0-19), the basket tilts <= 15 deg
   # (measured <= 12), and legs give <= 5 % of the contact impulse on it (they are posed kinematically, with no
   # force limit; measured <= 3.5 %). Secure before lifting (§8): Alg. 3 on the true arm chains and the true hole

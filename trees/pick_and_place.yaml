@@ -1,4 +1,4 @@
-# Franka Panda pick-and-place with evasion (seed 001 as a behaviour tree, design §8).
+# Franka Panda pick-and-place with evasion (the pick-and-place report of the Intelligent Robotic Manipulation project as a behaviour tree).
 # The arm grasps the banana on the table, carries it over the tray and drops it in, while two spheres fly
 # through the workspace. Sphere positions come only from the two scene cameras (Track); Plan takes the
 # cell's static layout (table, tray, wall, ground) from the world, like a CAD model of a real cell.

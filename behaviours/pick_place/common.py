@@ -8,7 +8,6 @@ from the robot API, static obstacles from the cell's known layout (``World.stati
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -16,24 +15,11 @@ from py_trees.ports import NoDataAvailable
 
 from bt.context import LeafContext, MissingContext
 from skills.control.model import PANDA_ARM_JOINTS, ArmModel
+from skills.grasping.extent import HeldExtent
+from skills.tracking.estimates import SphereEstimates, predicted_spheres
 from skills.tracking.segmentation import HsvRange, find_blobs, hsv_mask
 
 _MODELS: weakref.WeakKeyDictionary[Any, ArmModel] = weakref.WeakKeyDictionary()
-
-#: Radius (m) of the ball at the grasp frame that the danger check (``DangerNear``, ``Evade``) adds to the
-#: held object's extent: it covers the fingers and an object of unknown extent. The check inflates every
-#: ball by its own ``margin`` (5 cm by default) and looks ahead along the spheres' velocities, so the ball
-#: itself carries no clearance.
-DANGER_HAND_BALL_RADIUS = 0.07
-
-#: Radius (m) of the same ball for planning (``Plan``'s ``WorkcellChecker``): 5 mm larger than
-#: ``DANGER_HAND_BALL_RADIUS`` because the checker pads only the links (``padding``) against the static
-#: boxes, not the held balls; the extra 5 mm keeps the fingers off the table and the tray walls along a path.
-PLANNING_HAND_BALL_RADIUS = 0.075
-
-#: Hand pointing straight down, fingers closing along world y: rows are the grasp frame's axes in the world.
-ROTATION_DOWN = np.diag([1.0, -1.0, -1.0])
-
 
 def require_panda(context: LeafContext) -> Any:
     """The context's robot, checked to be a Panda (its seven arm joints and a gripper).
@@ -79,18 +65,6 @@ def hold_arm(robot: Any) -> None:
     command_arm(robot, arm_q(robot))
 
 
-def pose_down(position_world: np.ndarray | list[float], yaw: float = 0.0) -> np.ndarray:
-    """4x4 grasp-frame pose at ``position_world`` (m), approach axis down, fingers turned by ``yaw`` (rad)."""
-    position = np.asarray(position_world, float)
-    if position.shape != (3,) or not np.all(np.isfinite(position)):
-        raise ValueError(f"a position must be 3 finite numbers (m), got {position_world!r}")
-    c, s = np.cos(yaw), np.sin(yaw)
-    transform = np.eye(4)
-    transform[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ ROTATION_DOWN
-    transform[:3, 3] = position
-    return transform
-
-
 def parse_colour(name: str, value: Any) -> HsvRange:
     """A tree file's colour ``[hue_low, hue_high]`` or ``[hue_low, hue_high, sat_min, val_min]`` (OpenCV HSV).
 
@@ -127,128 +101,6 @@ def colour_points(frame: Any, colour: HsvRange, min_pixels: int = 10) -> np.ndar
     return frame.deproject(blobs[0].mask > 0) if blobs else np.zeros((0, 3))
 
 
-@dataclass(frozen=True)
-class SphereEstimates:
-    """The tracker's sphere estimates as read from the blackboard (all world frame).
-
-    Attributes:
-        names: Track names (e.g. ``red``, ``blue``).
-        positions: (k, 3) centres (m) predicted to ``time``.
-        velocities: (k, 3) velocities (m/s).
-        radii: (k,) radii (m).
-        time: Sim time (s) the estimates refer to.
-    """
-
-    names: list[str]
-    positions: np.ndarray
-    velocities: np.ndarray
-    radii: np.ndarray
-    time: float
-
-    @classmethod
-    def empty(cls) -> SphereEstimates:
-        return cls([], np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), 0.0)
-
-    @classmethod
-    def from_blackboard(cls, value: Any) -> SphereEstimates:
-        """Parse the dict ``Track`` writes: ``{"names", "positions", "velocities", "radii", "time"}``."""
-        if not isinstance(value, dict):
-            raise ValueError(f"sphere estimates must be the dict Track writes, got {type(value).__name__}")
-        try:
-            names = [str(n) for n in value["names"]]
-            positions = np.asarray(value["positions"], float).reshape(-1, 3)
-            velocities = np.asarray(value["velocities"], float).reshape(-1, 3)
-            radii = np.asarray(value["radii"], float).reshape(-1)
-            time = float(value["time"])
-        except KeyError as missing:
-            raise ValueError(f"sphere estimates lack the key {missing}") from None
-        if not (len(names) == len(positions) == len(velocities) == len(radii)):
-            raise ValueError("sphere estimates: names, positions, velocities and radii differ in length")
-        return cls(names, positions, velocities, radii, time)
-
-    def predicted(self, now: float) -> SphereEstimates:
-        """Constant-velocity prediction to sim time ``now`` (s)."""
-        lag = max(0.0, now - self.time)
-        return SphereEstimates(
-            self.names, self.positions + lag * self.velocities, self.velocities, self.radii, now
-        )
-
-    def to_blackboard(self) -> dict[str, Any]:
-        return {
-            "names": list(self.names),
-            "positions": self.positions.tolist(),
-            "velocities": self.velocities.tolist(),
-            "radii": self.radii.tolist(),
-            "time": float(self.time),
-        }
-
-    def __len__(self) -> int:
-        return len(self.names)
-
-
-@dataclass(frozen=True)
-class HeldExtent:
-    """Balls covering the object in the gripper, in the grasp frame (``panda_grasptarget``) -- what ``Grasp``
-    writes from the object's point cloud (``skills.grasping.extent.covering_balls``).
-
-    Attributes:
-        centres_ee: (k, 3) ball centres (m) in the grasp frame.
-        radii: (k,) radii (m).
-    """
-
-    centres_ee: np.ndarray
-    radii: np.ndarray
-
-    @classmethod
-    def ball(cls, radius: float) -> HeldExtent:
-        """One ball of ``radius`` (m) at the grasp frame: the stand-in when the object's extent is unknown."""
-        if radius <= 0:
-            raise ValueError(f"a held-object ball needs a radius > 0 m, got {radius}")
-        return cls(np.zeros((1, 3)), np.array([float(radius)]))
-
-    @classmethod
-    def from_blackboard(cls, value: Any) -> HeldExtent:
-        """Parse ``{"centres_ee": [[x, y, z], ...], "radii": [...]}`` (m).
-
-        Raises:
-            ValueError: A malformed entry.
-        """
-        if not isinstance(value, dict) or "centres_ee" not in value or "radii" not in value:
-            raise ValueError("a held-object extent must be a dict with 'centres_ee' and 'radii'")
-        centres = np.asarray(value["centres_ee"], float)
-        radii = np.asarray(value["radii"], float).reshape(-1)
-        if centres.ndim != 2 or centres.shape[1] != 3 or len(centres) != len(radii) or not len(radii):
-            raise ValueError(
-                f"held-object extent: need (k, 3) centres and k radii, k >= 1; got {centres.shape} and "
-                f"{radii.shape}"
-            )
-        if not (np.all(np.isfinite(centres)) and np.all(radii > 0)):
-            raise ValueError("held-object extent: centres must be finite and radii > 0 m")
-        return cls(centres, radii)
-
-    def to_blackboard(self) -> dict[str, Any]:
-        return {"centres_ee": self.centres_ee.tolist(), "radii": self.radii.tolist()}
-
-    def centres_world(self, transform_ee_to_world: np.ndarray) -> np.ndarray:
-        """(k, 3) ball centres (m) in the world for a 4x4 grasp-frame pose."""
-        transform = np.asarray(transform_ee_to_world, float)
-        return self.centres_ee @ transform[:3, :3].T + transform[:3, 3]
-
-
-def with_hand_ball(extent: HeldExtent | None, radius: float) -> HeldExtent:
-    """The ball of ``radius`` (m) at the grasp frame first, then the balls of ``extent`` (if any).
-
-    Raises:
-        ValueError: If ``radius`` is not > 0.
-    """
-    hand = HeldExtent.ball(radius)
-    if extent is None:
-        return hand
-    return HeldExtent(
-        np.vstack([hand.centres_ee, extent.centres_ee]), np.concatenate([hand.radii, extent.radii])
-    )
-
-
 def read_held_object(leaf: Any) -> HeldExtent | None:
     """The ``held_object`` input of a leaf with a ``robot``, as ``held_extent`` judges it.
 
@@ -270,3 +122,13 @@ def held_extent(robot: Any, value: Any) -> HeldExtent | None:
     if not value or robot.gripper_target > 1e-6:
         return None
     return HeldExtent.from_blackboard(value)
+
+
+def read_spheres(leaf: Any, now: float) -> SphereEstimates:
+    """The sphere estimates on a leaf's ``spheres`` port predicted to ``now`` (s); none while ``Track`` has
+    written nothing yet."""
+    try:
+        value = leaf.get_input("spheres")
+    except NoDataAvailable:
+        return SphereEstimates.empty()
+    return predicted_spheres(value, now)

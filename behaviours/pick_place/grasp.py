@@ -20,41 +20,17 @@ import numpy as np
 from py_trees.common import Status
 from py_trees.ports import PortInformation
 
-from behaviours.pick_place.common import HeldExtent, arm_q, colour_points, hold_arm, parse_colour
-from behaviours.pick_place.control import command_joint_step, servo_step, transform_to_se3
-from behaviours.pick_place.motion import _ArmLeaf
+from behaviours.pick_place.arm_leaf import ArmLeaf
+from behaviours.pick_place.common import arm_q, colour_points, hold_arm, parse_colour
+from behaviours.pick_place.control import command_joint_step
 from bt.context import LeafContext
-from skills.control.ik import solve_ik
-from skills.grasping.antipodal import Grasp as GraspCandidate
-from skills.grasping.antipodal import estimate_normals, sample_antipodal_grasps
-from skills.grasping.extent import covering_balls, transform_points
-from skills.perception.pointcloud import voxel_downsample
+from skills.control.servo import servo_step, transform_to_se3
+from skills.grasping.antipodal import AntipodalGrasp
+from skills.grasping.extent import HeldExtent, covering_balls, transform_points
+from skills.grasping.selection import choose_grasp
 
 
-def complete_hidden_side(
-    points: np.ndarray, normals: np.ndarray, support_height: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Add the side no camera sees to a cloud of an object lying on a support, assuming a round section.
-
-    Two fixed cameras see the top and at most two flanks of an object on a table, so a top-down grasp
-    often has no visible antipodal partner. For an object with a roughly round cross-section (the
-    banana, a lying bottle) of radius ``r`` (half the object's height above the support), a visible
-    surface point ``p`` with outward normal ``n`` lies on a section whose axis passes through
-    ``p - r n``. Its hidden twin is the mirror image across the vertical plane through that axis:
-    ``p - 2 r n_h`` with ``n_h`` the horizontal part of ``n`` (not normalised), normal ``n`` with its
-    horizontal part reversed. Only flank points (normals within 45 degrees of horizontal) are mirrored.
-    Returns the completed points and normals.
-    """
-    radius = 0.5 * float(np.max(points[:, 2]) - support_height)
-    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
-    flank = np.abs(unit[:, 2]) < np.sqrt(0.5)
-    horizontal = unit[flank] * np.array([1.0, 1.0, 0.0])
-    mirrored = points[flank] - 2.0 * radius * horizontal
-    mirrored_normals = unit[flank] * np.array([-1.0, -1.0, 1.0])
-    return np.vstack([points, mirrored]), np.vstack([normals, mirrored_normals])
-
-
-class Grasp(_ArmLeaf, register=False):
+class Grasp(ArmLeaf, register=False):
     """Perceive the object of `colour`, grasp it by the best antipodal grasp and lift it by `lift`."""
 
     INPUT_PORTS = {
@@ -155,7 +131,7 @@ class Grasp(_ArmLeaf, register=False):
         self.points: list[np.ndarray] = []
         self.viewpoints: list[np.ndarray] = []
         self.camera_index = 0
-        self.grasp: GraspCandidate | None = None
+        self.grasp: AntipodalGrasp | None = None
         self.q_pregrasp = np.zeros(7)
         self.approach_start = np.zeros(7)
         self.approach_s = 0.0
@@ -206,80 +182,19 @@ class Grasp(_ArmLeaf, register=False):
         return self._choose()
 
     def _choose(self) -> Status:
-        if not self.points:
-            self.feedback_message = "the object is not in view"
-            return Status.FAILURE
-        # Normals per view, oriented towards the camera that saw the points (single-view surfaces).
-        clouds, normals = [], []
-        for points, eye in zip(self.points, self.viewpoints, strict=True):
-            view = voxel_downsample(points, 0.003)
-            if len(view) >= 16:
-                clouds.append(view)
-                normals.append(estimate_normals(view, viewpoint=eye))
-        if not clouds:
-            self.feedback_message = f"too few object points ({sum(len(p) for p in self.points)})"
-            return Status.FAILURE
-        cloud, normal = np.vstack(clouds), np.vstack(normals)
-        support = float(np.min(cloud[:, 2]))  # the object rests on a surface at its lowest points
-        mu = self.get_input("friction")
-        candidates = sample_antipodal_grasps(
-            cloud, self.rng, normals=normal, support_height=support, friction_coefficient=mu
-        )
-        centroid = np.mean(np.vstack(clouds), axis=0)
-        self.cloud_world = cloud
-
-        def off_centre(candidate: GraspCandidate) -> float:
-            return float(np.linalg.norm(candidate.transform_grasp_to_world[:2, 3] - centroid[:2]))
-
-        # Two fixed cameras often see a long object's flanks only near its ends, so the visible cloud may
-        # hold antipodal pairs only there. A grasp near an end lets the object swing out in the fingers
-        # and puts most of it far from the hand; complete the hidden side when no pair is near the middle.
-        near_middle = self.get_input("max_off_centre")
-        if self.get_input("complete_hidden_side") and not any(
-            off_centre(c) <= near_middle for c in candidates
-        ):
-            completed, completed_normals = complete_hidden_side(cloud, normal, support)
-            candidates = candidates + sample_antipodal_grasps(
-                completed,
-                self.rng,
-                normals=completed_normals,
-                support_height=support,
-                friction_coefficient=mu,
-            )
-        # Rank by score, then by how far the grasp is from the middle of the object (an end grasp lets a long
-        # object swing and slip); the arm's turn is added once the IK solution is known.
-        candidates.sort(key=lambda c: c.score - 3.0 * off_centre(c), reverse=True)
         q_now = arm_q(self.robot)
-        distance = self.get_input("pregrasp_distance")
-        best: tuple[float, GraspCandidate, np.ndarray] | None = None
-        for candidate in candidates[:12]:
-            transform = candidate.transform_grasp_to_world
-            pregrasp = transform.copy()
-            pregrasp[:3, 3] -= distance * candidate.approach
-            seed = q_now.copy()
-            seed[0] = np.arctan2(pregrasp[1, 3], pregrasp[0, 3])
-            above = solve_ik(
-                self.model,
-                pregrasp,
-                seed,
-                self.rng,
-                position_tolerance=1e-3,
-                orientation_tolerance=1e-2,
-                max_restarts=3,
-            )
-            inside = np.all(above.q >= self.model.lower + 0.05) and np.all(above.q <= self.model.upper - 0.05)
-            if not (above.success and inside):
-                continue
-            # Both closing directions work: prefer the one the arm turns less for.
-            merit = (
-                candidate.score - 3.0 * off_centre(candidate) - 0.02 * float(np.linalg.norm(above.q - q_now))
-            )
-            if best is None or merit > best[0]:
-                best = (merit, candidate, above.q)
-        if best is None:
-            self.feedback_message = f"no reachable grasp among {len(candidates)} candidates"
+        choice = choose_grasp(
+            self.points, self.viewpoints, self.model, q_now, self.rng,
+            friction=self.get_input("friction"),
+            max_off_centre=self.get_input("max_off_centre"),
+            complete_hidden=self.get_input("complete_hidden_side"),
+            pregrasp_distance=self.get_input("pregrasp_distance"),
+        )
+        if choice.grasp is None:
+            self.feedback_message = choice.reason
             return Status.FAILURE
-        _, self.grasp, self.q_pregrasp = best
+        self.cloud_world = choice.cloud
+        self.grasp, self.q_pregrasp = choice.grasp, choice.q_pregrasp
         self._set_output("grasp_pose", self.grasp.transform_grasp_to_world.copy())
         self.approach_start, self.approach_s = q_now, 0.0
         self.phase = "approach"

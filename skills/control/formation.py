@@ -1,4 +1,4 @@
-"""Formation-keeping transport: one shared velocity profile plus distance feedback (seed 000 §V).
+"""Formation-keeping transport: one shared velocity profile plus distance feedback (Marzinotto et al., "Cooperative Grasping Through Topological Object Representation", §V).
 
 Every agent of a carrying team computes the *same* trapezoidal speed profile along the same straight
 line from the same start time (all agents start in one tick), so in the nominal case the formation
@@ -8,7 +8,7 @@ translates rigidly. Each agent then adds two feedback terms:
 * distance: for every partner j, ``k_distance * (|p_j - p| - d_j) / 2`` along the unit vector to j,
   with ``d_j`` the distance at the start; each agent corrects half the error, so the team closes it.
 
-A carry prototype dropped the basket when the robots' distance changed by more than ~2 cm (design §7):
+A carry prototype dropped the basket when the robots' distance changed by more than ~2 cm:
 the distance term is what holds it. Pure numpy; positions in metres in the plane, velocities in m/s.
 """
 

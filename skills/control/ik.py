@@ -3,7 +3,7 @@
 Orientation: the pose error is the SE(3) log map of ``T_current^-1 T_target`` (a 6-vector twist in the
 end-effector frame), and the Jacobian is premultiplied by ``Jlog6`` so the Newton step is exact to first
 order on the manifold. Position and orientation are one task with one gain, so they cannot work against
-each other (the seed's report mixed a position law with an Euler-angle law, eq. (5), and did not
+each other (the report mixed a position law with an Euler-angle law, eq. (5), and did not
 converge).
 """
 
@@ -54,18 +54,6 @@ def damped_pseudoinverse(J: np.ndarray, damping: float) -> np.ndarray:
         raise ValueError(f"damping must be >= 0, got {damping}")
     m = J.shape[0]
     return J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(m), np.eye(m))
-
-
-def pseudoinverse_velocity(
-    J: np.ndarray, task_error: np.ndarray, gain: float, damping: float = 1e-3
-) -> np.ndarray:
-    """Joint velocity ``gain * J^+ e`` (damped pseudoinverse law, rad/s per unit of task error)."""
-    return gain * damped_pseudoinverse(J, damping) @ task_error
-
-
-def transpose_velocity(J: np.ndarray, task_error: np.ndarray, gain: float) -> np.ndarray:
-    """Joint velocity ``gain * J^T e`` (Jacobian-transpose law)."""
-    return gain * J.T @ task_error
 
 
 def _target_se3(transform_target_to_world: np.ndarray, model: ArmModel) -> pin.SE3:

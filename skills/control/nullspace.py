@@ -1,8 +1,9 @@
-"""Obstacle-avoidance costs, nullspace control (seed eq. (3)) and the evasive manoeuvre (seed eq. (4)).
+"""Obstacle-avoidance costs, nullspace control (eq. (3) of the pick-and-place report of the Intelligent Robotic Manipulation
+project) and the evasive manoeuvre (its eq. (4)).
 
 Two costs are offered, both to be *minimised*:
 
-* ``SeedDistanceCost`` is the seed's eq. (2) with its sign made explicit: ``C = -sum_j sum_i |f_i(q) - o_j|^2``
+* ``SeedDistanceCost`` is eq. (2) of the pick-and-place report of the Intelligent Robotic Manipulation project with its sign made explicit: ``C = -sum_j sum_i |f_i(q) - o_j|^2``
   over skeleton points ``f_i``. Its gradient grows with distance, so it pushes far links hardest and barely
   cares about the link that is about to touch the sphere; it is provided for comparison.
 * ``RepulsiveCost`` (default) is a better-conditioned FIRAS-style barrier on the clearance
@@ -10,7 +11,7 @@ Two costs are offered, both to be *minimised*:
   ``C = sum 0.5 * (1/d - 1/d0)^2`` for ``d < d0`` and 0 otherwise. It is zero far away and dominated by
   the closest point pair, which is where the danger is.
 
-Eq. (4) of the seed, ``dq = -beta J^+ J grad C + alpha (1 - J^+ J) J^+ dx``, has a secondary term that is
+Eq. (4) of the pick-and-place report of the Intelligent Robotic Manipulation project, ``dq = -beta J^+ J grad C + alpha (1 - J^+ J) J^+ dx``, has a secondary term that is
 identically zero, because ``(1 - J^+ J) J^+ = J^+ - J^+ J J^+ = 0`` for the Moore-Penrose inverse. We keep
 its intent (cost primary, goal secondary) with the task-priority form: the primary task is the cost
 decrease along ``g = grad C`` (a 1-row task with Jacobian ``g^T``), and the goal task is executed in the
@@ -122,10 +123,10 @@ class RepulsiveCost:
 
 @dataclass
 class SeedDistanceCost:
-    """The seed's eq. (2) negated: ``C = -sum_j sum_i |f_i(q) - o_j|^2`` (m^2), minimised.
+    """Eq. (2) of the report, negated: ``C = -sum_j sum_i |f_i(q) - o_j|^2`` (m^2), minimised.
 
     Attributes:
-        spacing: Point spacing (m) along the skeleton; the seed used joint positions only.
+        spacing: Point spacing (m) along the skeleton; the report used joint positions only.
     """
 
     spacing: float = 0.1
@@ -133,7 +134,7 @@ class SeedDistanceCost:
     def value_and_gradient(
         self, model: ArmModel, q: np.ndarray, centres_world: np.ndarray, radii: np.ndarray | float
     ) -> tuple[float, np.ndarray]:
-        """Cost (m^2) and gradient (m^2/rad); radii are ignored as in the seed."""
+        """Cost (m^2) and gradient (m^2/rad); radii are ignored as in the report."""
         centres, _ = _spheres(centres_world, radii)
         points, _, jacobians = model.skeleton_points_with_jacobians(q, self.spacing)
         diff = points[:, None, :] - centres[None, :, :]
@@ -179,7 +180,7 @@ def nullspace_step(
     max_nullspace_step: float = 0.02,
     damping: float = 1e-3,
 ) -> np.ndarray:
-    """Seed eq. (3): ``dq = alpha J^+ e - beta (1 - J^+ J) grad C`` (rad per control step).
+    """Eq. (3) of the pick-and-place report of the Intelligent Robotic Manipulation project: ``dq = alpha J^+ e - beta (1 - J^+ J) grad C`` (rad per control step).
 
     The task (any rows: position, pose) is primary; descending the cost happens only in its nullspace.
     The nullspace term is scaled down so that no joint moves more than ``max_nullspace_step`` (rad): a
@@ -270,7 +271,7 @@ def evasive_step(
     max_joint_step: float = 0.05,
     damping: float = 1e-3,
 ) -> np.ndarray:
-    """Evasion with the cost primary and the goal secondary (intent of seed eq. (4); see module doc).
+    """Evasion with the cost primary and the goal secondary (the intent of the report's eq. (4); see the module docstring).
 
     ``dq = -beta * g / |g| * max_joint_step + alpha * (1 - g g^T / |g|^2) J^+ e``, scaled so that no joint
     moves more than ``max_joint_step`` (rad). The primary term moves along the steepest cost descent at a

@@ -1,7 +1,8 @@
 """Danger check: spheres and their velocity "ghosts" against ellipsoids around the arm's links.
 
-Seed eq. (6): a point ``s`` is inside the ellipsoid with foci ``F1, F2`` (consecutive joint positions) when
-``|F1 - s| + |F2 - s| <= |F1 - F2| + eps``. The seed sampled random points on each sphere's surface and
+Eq. (6) of the pick-and-place report of the Intelligent Robotic Manipulation project: a point ``s`` is
+inside the ellipsoid with foci ``F1, F2`` (consecutive joint positions) when
+``|F1 - s| + |F2 - s| <= |F1 - F2| + eps``. The report sampled random points on each sphere's surface and
 tested them; here the test is exact: a ball of radius ``r`` touches the ellipsoid iff the distance from its
 centre to the ellipsoid is ``<= r``. The ellipsoid is a prolate spheroid; the point-to-spheroid distance
 reduces to a point-to-ellipse distance in the (axial, radial) plane, solved by bisection (Eberly's method).
@@ -19,9 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skills.control.model import ArmModel
+from skills.grasping.extent import HeldExtent, with_hand_ball
+from skills.tracking.estimates import SphereEstimates
+
 
 def ellipsoid_sum_margin(length: np.ndarray, minor_semi_axis: np.ndarray) -> np.ndarray:
-    """The seed's ``eps`` (m) that gives a spheroid with foci ``length`` apart the wanted minor semi-axis."""
+    """The report's ``eps`` (m) that gives a spheroid with foci ``length`` apart the wanted minor semi-axis."""
     return np.sqrt(np.asarray(length) ** 2 + 4.0 * np.asarray(minor_semi_axis) ** 2) - np.asarray(length)
 
 
@@ -134,7 +139,7 @@ def check_danger(
         margin: Safety clearance (m) added around every link and extra ball.
         horizon: Look-ahead time (s) for the ghosts.
         n_ghosts: Ghosts per sphere in addition to the current position.
-        extra_balls_world: (x, 3) extra balls, e.g. the end effector with a grasped object (the seed's
+        extra_balls_world: (x, 3) extra balls, e.g. the end effector with a grasped object (the report's
             distance test at the end effector).
         extra_radii: Their radii (m).
 
@@ -182,3 +187,77 @@ def check_danger(
         return DangerReport(False, float("inf"), -1, -1, clearance)
     t_idx, k_idx, e_idx = np.argwhere(hit)[0]
     return DangerReport(True, float(times[t_idx]), int(k_idx), int(e_idx), clearance)
+
+
+#: Radius (m) of the ball at the grasp frame that the danger check (:func:`danger_report`) adds to the
+#: held object's extent: it covers the fingers and an object of unknown extent. The check inflates every
+#: ball by its own ``margin`` (5 cm by default) and looks ahead along the spheres' velocities, so the ball
+#: itself carries no clearance.
+DANGER_HAND_BALL_RADIUS = 0.07
+
+
+def danger_report(
+    model: ArmModel,
+    q: np.ndarray,
+    spheres: SphereEstimates,
+    *,
+    margin: float,
+    horizon: float,
+    n_ghosts: int = 8,
+    held: HeldExtent | None = None,
+    joint_velocities: np.ndarray | None = None,
+) -> DangerReport:
+    """Check every link ellipsoid and the held object's balls against the spheres and their ghosts.
+
+    A ``DANGER_HAND_BALL_RADIUS`` ball at the grasp frame is always checked (fingers, or an object of unknown
+    extent); ``held``, the held object's extent in the grasp frame (``Grasp``'s ``held_object``), adds its
+    balls: a long object held in the middle reaches well beyond that ball.
+
+    With ``joint_velocities`` (rad/s) the arm's own motion is predicted too: at a few times up to the
+    horizon the arm at ``q + t dq`` is checked against the spheres at ``t`` (a motion that carries the arm
+    into a sphere's way is a danger even while the sphere is still clear of the arm where it stands).
+    """
+    if not len(spheres):
+        return DangerReport(False, float("inf"), -1, -1, float("inf"))
+    link_radii = np.array([segment.radius for segment in model.skeleton])
+    extent = with_hand_ball(held, DANGER_HAND_BALL_RADIUS)
+
+    def check(q_arm: np.ndarray, centres: np.ndarray, ghosts: int) -> DangerReport:
+        starts, ends = model.skeleton_endpoints(q_arm)
+        balls = extent.centres_world(model.transform_ee_to_world(q_arm))
+        return check_danger(
+            starts,
+            ends,
+            centres,
+            spheres.radii,
+            spheres.velocities,
+            link_radii=link_radii,
+            margin=margin,
+            horizon=horizon if ghosts else 0.0,
+            n_ghosts=ghosts,
+            extra_balls_world=balls,
+            extra_radii=extent.radii,
+        )
+
+    worst = check(q, spheres.positions, n_ghosts)
+    if joint_velocities is None or worst.danger:
+        return worst
+    for t in np.linspace(0.0, horizon, 4)[1:]:
+        q_then = model.clamp(q + t * np.asarray(joint_velocities, float))
+        report = check(q_then, spheres.positions + t * spheres.velocities, 0)
+        if report.danger:
+            return DangerReport(True, float(t), report.sphere_index, report.link_index, report.clearance)
+        if report.clearance < worst.clearance:
+            worst = DangerReport(False, worst.time_to_contact, -1, -1, report.clearance)
+    return worst
+
+
+def ghost_spheres(
+    spheres: SphereEstimates, horizon: float, n_ghosts: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (m) and radii of the spheres now and at ``n_ghosts`` times up to ``horizon`` (s) ahead."""
+    times = np.linspace(0.0, horizon, n_ghosts + 1)
+    centres = (spheres.positions[None, :, :] + times[:, None, None] * spheres.velocities[None, :, :]).reshape(
+        -1, 3
+    )
+    return centres, np.tile(spheres.radii, len(times))

@@ -56,7 +56,7 @@ class GripperGeometry:
 
 
 @dataclass(frozen=True)
-class Grasp:
+class AntipodalGrasp:
     """A scored two-finger grasp.
 
     Attributes:
@@ -232,7 +232,7 @@ def sample_antipodal_grasps(
     viewpoint: np.ndarray | None = None,
     approach_clearance: float = 0.006,
     min_tip_beyond_contacts: float = 0.003,
-) -> list[Grasp]:
+) -> list[AntipodalGrasp]:
     """Force-closure two-finger grasps on an object point cloud, best first.
 
     Args:
@@ -313,7 +313,7 @@ def sample_antipodal_grasps(
         for b in best:
             candidates.append((float(angle[b]), int(i), int(neighbours[good][b]), float(width[good][b])))
 
-    grasps: list[Grasp] = []
+    grasps: list[AntipodalGrasp] = []
     # Approach angles around the closing axis, nearest to the preferred direction first: 0, +d, -d, ...
     steps = np.arange(1, n_approach_angles // 2 + (n_approach_angles % 2))
     delta = 2 * np.pi / max(n_approach_angles, 1)
@@ -368,7 +368,7 @@ def sample_antipodal_grasps(
         alignment = 0.5 * (1.0 + float(approach @ preferred))
         centrality = 1.0 - min(1.0, float(np.linalg.norm(centre - centroid)) / extent)
         score = (friction_margin + alignment + centrality) / 3.0
-        grasps.append(Grasp(T, width, np.array([p1, p2]), score, angle))
+        grasps.append(AntipodalGrasp(T, width, np.array([p1, p2]), score, angle))
     grasps.sort(key=lambda g: -g.score)
     return grasps[:max_grasps]
 

@@ -10,6 +10,9 @@ which a single capsule or ellipsoid around the principal axis would not.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
 
@@ -64,3 +67,66 @@ def transform_points(transform: np.ndarray, points: np.ndarray) -> np.ndarray:
         raise ValueError(f"transform must be 4x4, got {transform.shape}")
     points = np.asarray(points, float).reshape(-1, 3)
     return points @ transform[:3, :3].T + transform[:3, 3]
+
+
+@dataclass(frozen=True)
+class HeldExtent:
+    """Balls covering the object in the gripper, in the grasp frame (``panda_grasptarget``) -- what ``Grasp``
+    writes from the object's point cloud (``skills.grasping.extent.covering_balls``).
+
+    Attributes:
+        centres_ee: (k, 3) ball centres (m) in the grasp frame.
+        radii: (k,) radii (m).
+    """
+
+    centres_ee: np.ndarray
+    radii: np.ndarray
+
+    @classmethod
+    def ball(cls, radius: float) -> HeldExtent:
+        """One ball of ``radius`` (m) at the grasp frame: the stand-in when the object's extent is unknown."""
+        if radius <= 0:
+            raise ValueError(f"a held-object ball needs a radius > 0 m, got {radius}")
+        return cls(np.zeros((1, 3)), np.array([float(radius)]))
+
+    @classmethod
+    def from_blackboard(cls, value: Any) -> HeldExtent:
+        """Parse ``{"centres_ee": [[x, y, z], ...], "radii": [...]}`` (m).
+
+        Raises:
+            ValueError: A malformed entry.
+        """
+        if not isinstance(value, dict) or "centres_ee" not in value or "radii" not in value:
+            raise ValueError("a held-object extent must be a dict with 'centres_ee' and 'radii'")
+        centres = np.asarray(value["centres_ee"], float)
+        radii = np.asarray(value["radii"], float).reshape(-1)
+        if centres.ndim != 2 or centres.shape[1] != 3 or len(centres) != len(radii) or not len(radii):
+            raise ValueError(
+                f"held-object extent: need (k, 3) centres and k radii, k >= 1; got {centres.shape} and "
+                f"{radii.shape}"
+            )
+        if not (np.all(np.isfinite(centres)) and np.all(radii > 0)):
+            raise ValueError("held-object extent: centres must be finite and radii > 0 m")
+        return cls(centres, radii)
+
+    def to_blackboard(self) -> dict[str, Any]:
+        return {"centres_ee": self.centres_ee.tolist(), "radii": self.radii.tolist()}
+
+    def centres_world(self, transform_ee_to_world: np.ndarray) -> np.ndarray:
+        """(k, 3) ball centres (m) in the world for a 4x4 grasp-frame pose."""
+        transform = np.asarray(transform_ee_to_world, float)
+        return self.centres_ee @ transform[:3, :3].T + transform[:3, 3]
+
+
+def with_hand_ball(extent: HeldExtent | None, radius: float) -> HeldExtent:
+    """The ball of ``radius`` (m) at the grasp frame first, then the balls of ``extent`` (if any).
+
+    Raises:
+        ValueError: If ``radius`` is not > 0.
+    """
+    hand = HeldExtent.ball(radius)
+    if extent is None:
+        return hand
+    return HeldExtent(
+        np.vstack([hand.centres_ee, extent.centres_ee]), np.concatenate([hand.radii, extent.radii])
+    )

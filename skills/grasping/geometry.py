@@ -58,7 +58,7 @@ def sample_surface(
 def banana_capsules(
     arc_radius: float = 0.12, arc_angle_deg: float = 100.0, n_capsules: int = 7, capsule_radius: float = 0.018
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """The banana of design §7: capsules along a circular arc in the z = capsule_radius plane.
+    """The banana of the pick-and-place scene: capsules along a circular arc in the z = capsule_radius plane.
 
     Returns:
         ``(starts (n, 3), ends (n, 3), capsule_radius)``; consecutive capsules share endpoints; the arc is

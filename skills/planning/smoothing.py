@@ -1,7 +1,7 @@
 """Path post-processing: shortcutting, B-spline smoothing and dense validation.
 
 The smoothed path is a clamped cubic B-spline (``scipy.interpolate.BSpline``) whose control points are
-the shortcut path resampled along its polyline (the seed's eq. (7) with the RRT path as control polygon).
+the shortcut path resampled along its polyline (eq. (7) of the pick-and-place report of the Intelligent Robotic Manipulation project with the RRT path as control polygon).
 A B-spline lies in the convex hull of each run of ``degree + 1`` consecutive control points, so with
 closely spaced control points it departs from the collision-checked polyline only near the corners. The
 spline is sampled densely and re-checked; if it collides, it is retried with finer control spacing (less

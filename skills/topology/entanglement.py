@@ -1,20 +1,20 @@
-"""Virtual closure, linking and secure entanglement of manipulators with a loop (seed 000 §IV-E).
+"""Virtual closure, linking and secure entanglement of manipulators with a loop (Marzinotto et al., "Cooperative Grasping Through Topological Object Representation", §IV-E).
 
 Conventions: a *manipulator* is the polyline of the robot part that hooks the loop (e.g. shoulder
 -> elbow -> wrist -> hand tip), vertices in one frame (world, metres). An open manipulator's two end
-vertices are its *external* vertices (the seed's ``ext``), all others are *internal* (``int``). A
+vertices are its *external* vertices (the paper's ``ext``), all others are *internal* (``int``). A
 *closed* manipulator physically closes on itself (a closed gripper, two hands holding each other):
 its last vertex joins its first. The loop is a closed polyline (or anything with ``.vertices``).
 
-Single agent (seed §IV-E): secure when the manipulator is closed and GLI(manipulator, loop) != 0.
+Single agent (the paper's §IV-E): secure when the manipulator is closed and GLI(manipulator, loop) != 0.
 An open chain is *virtually linked* when closing it with the segment from its tip back to its base
 gives GLI != 0 (:func:`virtual_linking`); alone it never holds the loop.
 
 Two agents, Algorithm 3, as implemented by :func:`secure_pair` (our geometric reading):
 
 1. If either agent is secure on its own, the pair is. Otherwise each must be virtually linked
-   (the assumption of step 1 in the seed); if not, the pair is not secure.
-2. ``r_int`` = ``r_int_scale`` x the largest loop vertex-to-vertex distance. The seed calls that
+   (the assumption of step 1 in the paper); if not, the pair is not secure.
+2. ``r_int`` = ``r_int_scale`` x the largest loop vertex-to-vertex distance. The paper calls that
    distance the radius of the idealised loop; it is its diameter, so the default scale 0.5 uses the
    radius (``r_int_scale=1`` is the literal reading). With the literal value two NAOs with forearms
    17 cm apart under a 24 cm basket handle could never pass, although they carry it.
@@ -23,9 +23,9 @@ Two agents, Algorithm 3, as implemented by :func:`secure_pair` (our geometric re
 4. Virtual links join the two agents' external vertices (tip and base of each) into one closed
    polygon, the *virtually closed manipulator* (:func:`virtual_manipulator`): of the two pairings
    we take the one whose links do not cross seen along the normal of the manipulators' common
-   (least-squares) plane. Its signed GLI with the loop, the seed's line-18 quantity, is reported in
+   (least-squares) plane. Its signed GLI with the loop, the paper's line-18 quantity, is reported in
    ``linking``.
-5. "Is the area of the virtually closed manipulator traversed by the loop?" The seed's line 18
+5. "Is the area of the virtually closed manipulator traversed by the loop?" The paper's line 18
    asks GLI(v_manip, loop) == 0, a *signed* count. It cannot tell the two cases apart that it is
    meant to separate: two hooks facing inward (each wraps the loop's wire from outside, its
    opening toward the partner) let the loop pass through the polygon twice in opposite directions,
@@ -36,7 +36,7 @@ Two agents, Algorithm 3, as implemented by :func:`secure_pair` (our geometric re
    vs "facing inward"): a hook faces inward when its own virtual closing segment (tip -> base), not
    its arm, passes through the loop's effective traversable area (the fan triangles of
    :func:`skills.topology.loop_geometry.loop_geometry`); the arm then wraps the loop from outside,
-   and in the seed's planar picture the loop passes through the virtually closed manipulator
+   and in the paper's planar picture the loop passes through the virtually closed manipulator
    there. ``traversals`` counts those crossings; any makes the pair not secure.
 6. Preliminarily hooked and no inward hook: secure, unless step 7 objects.
 7. (Our addition, ``check_escape_directions``, on by default.) Each agent's virtually closed hook
@@ -47,7 +47,7 @@ Two agents, Algorithm 3, as implemented by :func:`secure_pair` (our geometric re
    Opposed hooks (forearms pointing in opposite directions, or C hooks opening away from each
    other) have disjoint cones.
 
-More than two agents: secure when any single agent or any pair is (the seed's sufficient test).
+More than two agents: secure when any single agent or any pair is (the paper's sufficient test).
 
 A clearance below ``min_clearance`` between the loop and a manipulator (or its virtual closing
 segment) makes the test return "not secure" with the reason: near-crossings make linking numbers
@@ -170,7 +170,7 @@ class SecureEntanglement:
         reason: Why (human readable, names the step that decided).
         agents: Indices (into the manipulators passed) of the agent or pair that decided.
         linking: Single agent: the linking number of the closed manipulator. Pair: the signed GLI
-            of the virtually closed manipulator with the loop, rounded (the seed's line 18 value).
+            of the virtually closed manipulator with the loop, rounded (the paper's line 18 value).
         traversals: Pair: unsigned number of loop crossings through the virtually closed
             manipulator's area (``None`` when not reached).
         r_int: Pair: the idealised loop radius used for the preliminary hook, metres.
@@ -195,7 +195,7 @@ def interior_radius(loop: object, *, scale: float = 0.5) -> float:
     """Idealised loop size r_int of Alg. 3: ``scale`` x the largest vertex-to-vertex distance (metres).
 
     ``scale=0.5`` (default) is the radius of the circle whose diameter is that distance; ``1.0`` is
-    the seed's literal wording.
+    the paper's literal wording.
     """
     if not np.isfinite(scale) or scale <= 0.0:
         raise ValueError(f"scale must be a positive number, got {scale}")
@@ -435,7 +435,7 @@ def secure_pair(
     check_escape_directions: bool = True,
     agents: tuple[int, int] = (0, 1),
 ) -> SecureEntanglement:
-    """Two agents: Algorithm 3 of the seed as read in the module docstring (steps 1-7).
+    """Two agents: Algorithm 3 of the paper as read in the module docstring (steps 1-7).
 
     Args:
         first: Manipulator of agent one (open chain base -> tip, or closed).

@@ -1,4 +1,4 @@
-"""Escaping distance of a hooked object (seed 000 §IV-D, Algorithms 1 and 2).
+"""Escaping distance of a hooked object (Marzinotto et al., "Cooperative Grasping Through Topological Object Representation", §IV-D, Algorithms 1 and 2).
 
 Phase 1 (:func:`escaping_radius`, Alg. 1): with the "abstract gripper" touching some loop vertex
 v in V, the object can move at most as far as its farthest vertex from v. So

@@ -1,24 +1,24 @@
-"""Entangling search: the modified RRT of seed 000 §IV-A/B and eigen-entanglement (§IV-C).
+"""Entangling search: the modified RRT of Marzinotto et al., §IV-A/B and eigen-entanglement (§IV-C).
 
-The search explores the joints an agent may move (the seed's ``Z: A x J -> {0, 1}``: the caller passes
+The search explores the joints an agent may move (the paper's ``Z: A x J -> {0, 1}``: the caller passes
 only those joints, their limits and a forward-kinematics callable for them). Every node is a joint
 configuration; its *quality* is the weighted entanglement of eq. (4)
 (:func:`skills.topology.scoring.score_candidates`): reward agent-loop writhe, penalise agent-partner
 writhe and uneven growth of the loop writhe matrix, and reject nodes whose largest ``|T_ij|`` exceeds a
-cap (the seed's collision proxy). Unlike an RRT there is no goal region: nodes are expanded best-first
+cap (the paper's collision proxy). Unlike an RRT there is no goal region: nodes are expanded best-first
 (the best-scoring node, with some RRT-style exploration from the node nearest a random sample), and the
 search ends when
 
 * ``secure(chain)`` (the caller's cross-agent secure-entanglement test, Alg. 3) holds for the best node
   -> ``"secure"``;
 * the best node is virtually linked with the loop and its GLI has not grown by more than
-  ``plateau_tolerance`` over the last ``plateau_nodes`` nodes -> ``"plateau"`` (the seed's exit when
+  ``plateau_tolerance`` over the last ``plateau_nodes`` nodes -> ``"plateau"`` (the paper's exit when
   "the GLI does not increase substantially for some time");
 * ``max_nodes`` nodes exist -> ``"budget"`` (``found`` tells whether the best node is virtually linked).
 
 The |T| cap alone lets segments pass through the loop between samples, so nodes and the edges to them
 are also checked against a clearance model: chain segments (with a radius each) against the loop and
-optional obstacle points (e.g. the object's point cloud, the seed's "another collision avoidance
+optional obstacle points (e.g. the object's point cloud, the paper's "another collision avoidance
 algorithm using K_d2 as a collision model"), densely along every edge.
 
 Partners (the dynamic goal): :meth:`HookSearch.set_partner_chains` re-scores the tree against new
@@ -57,7 +57,7 @@ from scipy.spatial import cKDTree
 from skills.planning.rrt import plan_rrt_connect
 from skills.topology.loop_geometry import loop_vertices
 from skills.topology.scoring import EntanglementWeights, score_candidates
-from skills.topology.writhe import clearance_batch, gli, segment_distances_batch, writhe_matrix_batch
+from skills.topology.writhe import gli, segment_distances_batch, writhe_matrix_batch
 
 __all__ = [
     "EigenEntanglement",
@@ -274,7 +274,7 @@ class HookSearchResult:
     good_configurations: NDArray[np.float64]
 
 
-class _Checker:
+class ChainClearance:
     """Clearance checks of chains against the loop, obstacle points and partner chains.
 
     Only the vertex range spanning the segments with a radius is measured, and each test runs on the
@@ -348,7 +348,7 @@ class HookSearch:
 
     Each round picks ``parents`` parents (each with probability ``greedy`` the next best-scoring node,
     penalised a little for every time it was already expanded; otherwise, RRT-style, the node nearest
-    a random sample), proposes ``batch`` children per parent ``step`` rad towards random samples, drops
+    a random sample), proposes ``batch`` children per parent ``step_length`` rad towards random samples, drops
     those whose end or edge from the parent breaks a clearance (ends first, then the edges of the
     survivors every ``edge_resolution``), scores the rest with eq. (4) in one batched call and drops
     capped ones. After each round the round's virtually linked children go to ``secure_filter`` (a
@@ -379,12 +379,12 @@ class HookSearch:
         max_nodes: Node budget.
         batch: Children proposed per parent.
         parents: Parents expanded per round.
-        step: Joint-space step length (rad, Euclidean).
+        step_length: Joint-space distance (rad, Euclidean) from a parent to its children.
         greedy: Probability of expanding a best node.
         plateau_nodes: Nodes without GLI growth (while the best node is virtually linked) that count as a
             plateau.
         plateau_tolerance: GLI growth that counts as growth.
-        stop_on_plateau: End the search at a plateau (the seed's single-agent exit). With False the
+        stop_on_plateau: End the search at a plateau (the paper's single-agent exit). With False the
             search goes on after a plateau (``plateaued`` turns True) until ``secure`` holds or the
             budget is spent, so partners can keep trying against each other's plans.
         path_check: Called with the chains swept along the path to a node that passed ``secure``
@@ -415,7 +415,7 @@ class HookSearch:
         max_nodes: int = 1500,
         batch: int = 8,
         parents: int = 1,
-        step: float = 0.15,
+        step_length: float = 0.15,
         greedy: float = 0.7,
         plateau_nodes: int = 150,
         plateau_tolerance: float = 0.01,
@@ -435,7 +435,7 @@ class HookSearch:
             max_nodes < 2
             or batch < 1
             or parents < 1
-            or step <= 0
+            or step_length <= 0
             or not (0.0 <= greedy <= 1.0)
             or plateau_nodes < 1
             or spread <= 0
@@ -443,7 +443,7 @@ class HookSearch:
             or path_repair < 0
         ):
             raise ValueError(
-                "need max_nodes >= 2, batch >= 1, parents >= 1, step > 0, 0 <= greedy <= 1, "
+                "need max_nodes >= 2, batch >= 1, parents >= 1, step_length > 0, 0 <= greedy <= 1, "
                 "plateau_nodes >= 1, spread > 0, subspace_entry >= 0, path_repair >= 0"
             )
         if subspace is not None and subspace.mean.shape != (dims,):
@@ -451,7 +451,7 @@ class HookSearch:
         self.problem, self.rng, self.secure_test = problem, rng, secure
         self.secure_filter = secure_filter
         self.max_nodes, self.batch, self.parents_per_round = max_nodes, batch, parents
-        self.step_length, self.greedy = step, greedy
+        self.step_length, self.greedy = step_length, greedy
         self.plateau_nodes, self.plateau_tolerance = plateau_nodes, plateau_tolerance
         self.stop_on_plateau = stop_on_plateau
         self.path_check = path_check
@@ -463,7 +463,7 @@ class HookSearch:
         start_chain = problem.chains(q_start[None])[0]
         if start_chain.ndim != 2 or start_chain.shape[1] != 3 or start_chain.shape[0] < 3:
             raise ValueError(f"forward_kinematics must return (m >= 3, 3) chains, got {start_chain.shape}")
-        self.checker = _Checker(problem, start_chain.shape[0] - 1)
+        self.checker = ChainClearance(problem, start_chain.shape[0] - 1)
         if not self.checker.valid(start_chain[None])[0]:
             raise ValueError(
                 "the start configuration already breaks a clearance (too close to the loop/object)"
@@ -598,7 +598,7 @@ class HookSearch:
         """
         problem = self.problem.with_partners(partner_chains)
         self.problem = problem
-        self.checker = _Checker(problem, self.chains[0].shape[0] - 1)
+        self.checker = ChainClearance(problem, self.chains[0].shape[0] - 1)
         chains = self.chains
         result = self._score(chains)
         valid = self.checker.valid(chains)
@@ -696,7 +696,7 @@ class HookSearch:
 
         RRT-Connect under the current clearances for up to ``iterations`` iterations (a count, not wall
         time: the planner draws from the search's generator); the path is added to the tree as a chain of
-        nodes ``step`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
+        nodes ``step_length`` rad apart, each scored by eq. (4) (none may exceed the |T| cap) and offered to the
         dynamic goal like the nodes of a round. Returns whether the branch was added. In an eigen-subspace
         search the branch may leave the subspace (the search's own expansion stays in it).
         """
@@ -990,13 +990,13 @@ def _densify(path: NDArray[np.float64], resolution: float) -> NDArray[np.float64
 
 
 def _edge_valid(
-    a: NDArray[np.float64], b: NDArray[np.float64], problem: HookProblem, checker: _Checker
+    a: NDArray[np.float64], b: NDArray[np.float64], problem: HookProblem, checker: ChainClearance
 ) -> bool:
     along = _densify(np.stack([a, b]), problem.edge_resolution)[1:]
     return bool(checker.valid(problem.chains(along)).all())
 
 
-def _shortcut(path: NDArray[np.float64], problem: HookProblem, checker: _Checker) -> NDArray[np.float64]:
+def _shortcut(path: NDArray[np.float64], problem: HookProblem, checker: ChainClearance) -> NDArray[np.float64]:
     """Greedy shortcut: from each kept waypoint jump to the farthest later one reachable by a valid edge."""
     if path.shape[0] <= 2:
         return path
@@ -1009,9 +1009,3 @@ def _shortcut(path: NDArray[np.float64], problem: HookProblem, checker: _Checker
                 break
     return path[kept]
 
-
-def chain_clearance_to_loop(chain: ArrayLike, loop: ArrayLike) -> float:
-    """Smallest distance (m) between an open chain and a closed loop."""
-    return float(
-        clearance_batch(np.asarray(chain, dtype=np.float64)[None], loop_vertices(loop), closed_b=True)[0]
-    )

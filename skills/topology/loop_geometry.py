@@ -1,4 +1,4 @@
-"""Geometry of a closed loop for entangling it (seed 000 §III-B.2 "Object Representation").
+"""Geometry of a closed loop for entangling it (Marzinotto et al., "Cooperative Grasping Through Topological Object Representation", §III-B.2 "Object Representation").
 
 * plane fit (least squares through the loop vertices) and its normal, oriented by the loop's
   traversal order (right-hand rule), which heuristics use as the approach direction;
@@ -176,7 +176,7 @@ def split_loop_edges(
     mode: Literal["vertical", "horizontal"] = "vertical",
     up: ArrayLike = (0.0, 0.0, 1.0),
 ) -> NDArray[np.int64]:
-    """Split the loop's edges between agents: the map F: E -> A of the seed.
+    """Split the loop's edges between agents: the map F: E -> A of the paper.
 
     The loop plane gets two in-plane axes: ``vertical`` = ``up`` projected into the plane and
     ``horizontal`` = normal x vertical. A 'vertical' split cuts the loop with lines parallel to the

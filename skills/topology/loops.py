@@ -1,4 +1,4 @@
-"""Loops of an object from its point cloud: seed 000 §III-A without the ShortLoop binary.
+"""Loops of an object from its point cloud: Marzinotto et al., §III-A without the ShortLoop binary.
 
 Pipeline (numpy/scipy, see ``complex_delaunay``, ``complex_annotate``, ``loops_shortest``):
 

@@ -1,4 +1,4 @@
-"""Weighted entanglement score of candidate configurations (seed 000 §IV-A/B, eq. (4)).
+"""Weighted entanglement score of candidate configurations (Marzinotto et al., "Cooperative Grasping Through Topological Object Representation", §IV-A/B, eq. (4)).
 
 For a candidate chain of agent m (n1 segments) against the loop o (n2 segments) and partner
 chains a_n::

@@ -1,6 +1,6 @@
 """Exact writhe matrix, Gauss linking integral and topology coordinates of polylines.
 
-The Gauss linking integral (GLI) of two curves (seed 000, eq. (1))::
+The Gauss linking integral (GLI) of two curves (eq. (1) of Marzinotto et al., "Cooperative Grasping Through Topological Object Representation")::
 
     GLI(g1, g2) = 1/(4 pi) * iint (dg1 x dg2) . (g1 - g2) / |g1 - g2|^3
 
@@ -235,7 +235,7 @@ def writhe_matrix(
 
 
 def gli(curve_a: ArrayLike, curve_b: ArrayLike, *, closed_a: bool = False, closed_b: bool = False) -> float:
-    """Gauss linking integral of two polylines: the sum of :func:`writhe_matrix` (seed eq. (2)).
+    """Gauss linking integral of two polylines: the sum of :func:`writhe_matrix` (eq. (2) of the paper).
 
     For two closed curves that do not intersect the result is their integer linking number up to
     rounding; for open curves it is a real number (an open arc of angle alpha around a straight
@@ -267,7 +267,7 @@ def writhe_matrix_batch(
 
 
 class TopologyCoordinates(NamedTuple):
-    """Writhe, center and density of a writhe matrix (seed §III-B).
+    """Writhe, center and density of a writhe matrix (the paper's §III-B).
 
     Unpacks as ``writhe, center, density``. ``center`` is ``(nan, nan)`` when the total writhe is
     (nearly) zero and ``density`` is ``nan`` when fewer than two cells pass the threshold (or the
@@ -300,7 +300,7 @@ def topology_coordinates(
 
     * writhe ``w = sum(T)`` (eq. (2)).
     * center per eq. (3) with 1-based indices, but each strand centred by its *own* number of
-      segments: ``x_g = sum(i T_ij)/w - n1/2``, ``y_g = sum(j T_ij)/w - n2/2``. The seed prints the
+      segments: ``x_g = sum(i T_ij)/w - n1/2``, ``y_g = sum(j T_ij)/w - n2/2``. The paper prints the
       two lengths swapped (``- n2/2`` in x_g, ``- n1/2`` in y_g), which only agrees for square
       matrices. A uniform T gives (1/2, 1/2). The center is unstable when w is near 0 and is
       reported as ``(nan, nan)`` when ``|w| <= writhe_tolerance``.
@@ -308,7 +308,7 @@ def topology_coordinates(
       the unit square (``u = (i + 1/2)/n1`` along strand a, ``v = (j + 1/2)/n2`` along strand b, so no
       resampling of non-square matrices is needed), take the main axis of their PCA, fold it into
       the first quadrant and return its angle to the diagonal, ``atan2(|e_u|, |e_v|) - pi/4`` in
-      [-pi/4, pi/4]. Positive ("north/south" in the seed) when the axis is nearer strand a's index
+      [-pi/4, pi/4]. Positive ("north/south" in the paper) when the axis is nearer strand a's index
       direction, negative ("east/west") when nearer strand b's. Undefined (``nan``) with fewer than
       two kept cells or when the kept cells are isotropic (equal PCA eigenvalues).
 

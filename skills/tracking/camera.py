@@ -111,7 +111,7 @@ def deproject_gl(
     height: int,
     pixel_centre: bool = False,
 ) -> np.ndarray:
-    """World points from OpenGL depth-buffer values by inverting ``P V`` (design §7).
+    """World points from OpenGL depth-buffer values by inverting ``P V``.
 
     Args:
         u: Pixel columns.

@@ -1,7 +1,7 @@
 """Sphere fit on deprojected surface points.
 
-The centroid of a sphere's visible surface lies about 2r/3 in front of its centre (design §7; the
-seed's "constant offset"). The algebraic fit solves ``|p|^2 = 2 c.p + (r^2 - |c|^2)`` in the least-squares
+The centroid of a sphere's visible surface lies about 2r/3 in front of its centre (the
+report's "constant offset"). The algebraic fit solves ``|p|^2 = 2 c.p + (r^2 - |c|^2)`` in the least-squares
 sense (linear in ``c`` and ``k = r^2 - |c|^2``) and has no such bias; an optional Gauss-Newton refinement
 (``scipy.optimize.least_squares``) minimises the geometric residual ``|p - c| - r`` and gives the
 covariance of the centre, which is elongated along the viewing ray (one camera sees only a cap).

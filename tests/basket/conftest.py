@@ -22,7 +22,7 @@ REPO = Path(__file__).resolve().parents[2]
 #: Arms out to the sides, clear of the basket (the observing posture of the demo's trees).
 READY_LEFT_ARM = [0.4, 1.25, 0.0, -0.05, 0.0]
 READY_RIGHT_ARM = [0.4, -1.25, 0.0, 0.05, 0.0]
-#: Grasp poses of the prototype (design §7) for the basket at the origin, heading 0: [x, y, z, yaw_deg].
+#: Grasp poses of the carry prototype for the basket at the origin, heading 0: [x, y, z, yaw_deg].
 GRASP_BASES = ([-0.185, -0.064, 0.0, 0.0], [0.185, 0.064, 0.0, 180.0])
 FIXED_BASKET = {"position_noise": 0.0, "yaw_noise_deg": 0.0, "depth_noise_std": 0.0}
 

@@ -1,4 +1,4 @@
-"""The demo scenario end to end on a fixed seed, judged from physics (design §8), not from leaf statuses.
+"""The demo scenario end to end on a fixed seed, judged from physics, not from leaf statuses.
 
 Ground truth (basket pose, robot skeletons, contacts) is read here, in the test, on every tick.
 """
@@ -53,7 +53,7 @@ def demo_run(kit, tmp_path_factory) -> dict:
         final["criteria"] = runner.world.criteria()
         final["goal"] = np.asarray(runner.scenario.agents["left"].blackboard["carry_goal"], dtype=float)
         team = py_trees.blackboard.Blackboard.get("/shared/team")
-        final["secure_at"] = {agent: team[agent].get("secure_at") for agent in ("left", "right")}
+        final["secure_at"] = {agent: team.members[agent].secure_at for agent in ("left", "right")}
 
     trace = str(tmp_path_factory.mktemp("demo") / "first.jsonl")
     roots = kit.run_scenario(

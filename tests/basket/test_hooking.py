@@ -12,7 +12,8 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from behaviours.basket import ArmChain, Entangle, Lift, Release, SecureCheck
+from behaviours.basket import Entangle, Lift, ReleaseHook, SecureCheck
+from behaviours.basket.team_leaf import arm_chain
 from bt.sim import World
 from skills.topology.entanglement import Manipulator, secure_pair, virtual_linking
 
@@ -44,13 +45,13 @@ def hooked(kit):
         ]
         statuses = harness.run(leaves, max_time=15.0)
         ended = {
-            agent: "abandoned_at" in py_trees.blackboard.Blackboard.get("/shared/team")[agent]
+            agent: py_trees.blackboard.Blackboard.get("/shared/team").members[agent].abandoned_at is not None
             for agent in AGENTS
         }
         for leaf in leaves:  # as py_trees does when a composite above is interrupted or re-entered
             leaf.stop(Status.INVALID)
         halted = {
-            agent: "abandoned_at" in py_trees.blackboard.Blackboard.get("/shared/team")[agent]
+            agent: py_trees.blackboard.Blackboard.get("/shared/team").members[agent].abandoned_at is not None
             for agent in AGENTS
         }
         checks = [harness.leaf(SecureCheck, agent, loop=loop, **_team_ports()) for agent in AGENTS]
@@ -96,7 +97,7 @@ def test_batched_arm_kinematics_match_pinocchio(hooked):
     robot = hooked["world"].robots["left"]
     rng = np.random.default_rng(0)
     for side in ("left", "right"):
-        chain = ArmChain(robot, side)
+        chain = arm_chain(robot, side)
         configurations = rng.uniform(chain.limits[:, 0], chain.limits[:, 1], size=(50, 5))
         batched = chain.batch(configurations)
         assert batched.shape == (50, 5, 3)
@@ -136,7 +137,7 @@ def test_lift_raises_the_hooked_basket(lifted):
 def test_release_leaves_the_basket_on_the_ground(lifted):
     world, harness = lifted["world"], lifted["harness"]
     before = world.scene.basket.transform_basket_to_world()[:3, 3].copy()
-    releases = [harness.leaf(Release, agent, **_team_ports()) for agent in AGENTS]
+    releases = [harness.leaf(ReleaseHook, agent, **_team_ports()) for agent in AGENTS]
     assert harness.run(releases, max_time=15.0) == [Status.SUCCESS, Status.SUCCESS]
     harness.step_for(0.5)
     transform = world.scene.basket.transform_basket_to_world()
@@ -164,13 +165,13 @@ def test_entangle_fails_with_the_reason_when_its_partner_gives_up(lifted):
     harness.step_for(0.05)
     leaves[1].stop(Status.FAILURE)  # as py_trees does when its update fails
     team = py_trees.blackboard.Blackboard.get("/shared/team")
-    assert team["right"]["abandoned_at"] == pytest.approx(harness.clock.now)
+    assert team.members["right"].abandoned_at == pytest.approx(harness.clock.now)
     with pytest.raises(RuntimeError, match="right gave up its entangling attempt"):
         leaves[0].tick_once()
     # Halted while still searching (stop(INVALID) on a RUNNING leaf) is giving up too.
-    assert "abandoned_at" not in py_trees.blackboard.Blackboard.get("/shared/team")["left"]
+    assert py_trees.blackboard.Blackboard.get("/shared/team").members["left"].abandoned_at is None
     leaves[0].stop(Status.INVALID)
-    assert py_trees.blackboard.Blackboard.get("/shared/team")["left"]["abandoned_at"] == pytest.approx(
+    assert py_trees.blackboard.Blackboard.get("/shared/team").members["left"].abandoned_at == pytest.approx(
         harness.clock.now
     )
     # A new attempt of the partner clears the flag: the next search does not fail on the old one.
@@ -179,4 +180,4 @@ def test_entangle_fails_with_the_reason_when_its_partner_gives_up(lifted):
     for leaf in retried:
         leaf.tick_once()
     assert [leaf.status for leaf in retried] == [Status.RUNNING, Status.RUNNING]
-    assert "abandoned_at" not in py_trees.blackboard.Blackboard.get("/shared/team")["right"]
+    assert py_trees.blackboard.Blackboard.get("/shared/team").members["right"].abandoned_at is None

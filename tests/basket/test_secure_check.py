@@ -7,7 +7,8 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from behaviours.basket import SecureCheck, _HookFrame
+from behaviours.basket import SecureCheck, TeamState
+from behaviours.basket.team import Member
 from bt.context import AgentContext, LeafContext
 
 
@@ -58,7 +59,9 @@ def run_pair(chains: list[np.ndarray], timeout: float = 1.0) -> tuple[list[Statu
     """Tick two SecureCheck leaves like the runner does (an exception is FAILURE); return statuses, a reason."""
     py_trees.blackboard.Blackboard.clear()
     py_trees.blackboard.Blackboard.set("/test/loop", handle_loop())
-    py_trees.blackboard.Blackboard.set("/shared/team", {"a": {"hooked": True}, "b": {"hooked": True}})
+    py_trees.blackboard.Blackboard.set(
+        "/shared/team", TeamState({"a": Member(hooked_at=0.0), "b": Member(hooked_at=0.0)})
+    )
     clock = Clock()
     nodes = []
     for agent, chain, base in zip(("a", "b"), chains, ([-0.185, 0, 0], [0.185, 0, np.pi]), strict=True):
@@ -130,25 +133,3 @@ def test_a_lone_agent_waits_for_its_partner_then_fails():
     clock.now = 0.5
     with pytest.raises(RuntimeError, match="not secure: waiting"):
         node.tick_once()
-
-
-def test_hook_frame_measures_where_a_forearm_crosses_under_the_handle_and_its_gap():
-    """Entangle's level-hooks test reads the forearm's distance along the handle and its gap below it."""
-    frame = _HookFrame(handle_loop(), 0.03)
-    for side in (-1.0, 1.0):
-        along, gap = frame.hook(arm_chain(side, -side))
-        assert abs(along) == pytest.approx(0.089, abs=1e-3)
-        arch_height = 0.20 + 0.12 * np.sqrt(1.0 - (0.089 / 0.121) ** 2)  # the arch above x = 0.089
-        assert gap == pytest.approx(arch_height - 0.257, abs=2e-3)
-    lowered = arm_chain(-1.0, 1.0) - np.array([0.0, 0.0, 0.02])
-    assert frame.hook(lowered)[1] == pytest.approx(frame.hook(arm_chain(-1.0, 1.0))[1] + 0.02, abs=1e-6)
-    above = arm_chain(-1.0, 1.0) + np.array([0.0, 0.0, 0.06])  # the forearm over the arch: not a hook
-    assert frame.hook(above) is None
-    with pytest.raises(ValueError, match="horizontal"):
-        _HookFrame(
-            np.column_stack([np.cos(np.linspace(0, 6, 12)), np.sin(np.linspace(0, 6, 12)), np.zeros(12)]),
-            0.03,
-        )
-    # A rise above the arch's top leaves no handle vertices: a clear error, not an IndexError in hook().
-    with pytest.raises(ValueError, match="0 vertices more than 0.5 m above its lowest"):
-        _HookFrame(handle_loop(), 0.5)

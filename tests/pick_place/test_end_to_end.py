@@ -1,4 +1,4 @@
-"""The shipped pick-and-place scenario on a fixed seed: design §8 measured from physics."""
+"""The shipped pick-and-place scenario on a fixed seed: its success criteria measured from physics."""
 
 from __future__ import annotations
 

@@ -7,10 +7,10 @@ import py_trees
 import pybullet as p
 import pytest
 
-from behaviours.pick_place.collision import GROUND_SLAB, WorkcellChecker, boxes_from_workcell
 from behaviours.pick_place.common import arm_model
 from skills.control.model import PANDA_ARM_JOINTS, ArmModel
 from skills.planning.smoothing import path_is_free
+from skills.planning.workcell import GROUND_SLAB, WorkcellChecker, boxes_from_workcell
 
 from .conftest import cell_boxes
 
@@ -302,14 +302,14 @@ def test_checker_sees_the_table_and_the_held_object():
     assert checker.is_free(HOME)
     assert arm_model is not None
     # Straight down to the table top: the hand sinks into the table box.
-    from behaviours.pick_place.common import pose_down
     from skills.control.ik import solve_ik
+    from skills.planning.goal import pose_down
 
     low = solve_ik(model, pose_down([0.55, -0.30, 0.08]), HOME, np.random.default_rng(0))
     assert low.success and not checker.is_free(low.q)
     above = solve_ik(model, pose_down([0.55, -0.30, 0.16]), HOME, np.random.default_rng(0))
     assert above.success and checker.is_free(above.q)
-    from behaviours.pick_place.collision import HeldObject
+    from skills.planning.workcell import HeldObject
 
     holding = WorkcellChecker(model, cell_boxes(), held=HeldObject(0.075))
     assert not holding.is_free(above.q)  # a held object 7.5 cm around the hand would touch the table

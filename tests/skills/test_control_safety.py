@@ -1,4 +1,4 @@
-"""Danger check: link ellipsoids (seed eq. (6)) against spheres and their velocity ghosts."""
+"""Danger check: link ellipsoids (eq. (6) of the pick-and-place report) against spheres and their velocity ghosts."""
 
 from __future__ import annotations
 

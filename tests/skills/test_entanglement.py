@@ -199,7 +199,7 @@ def test_interior_radius_and_validation():
 
 
 def test_basket_carry_verdicts_survive_pose_perturbations():
-    # Basket pose +-3 cm / +-15 degrees, loop noise 1 mm, arm vertices noise 5 mm (design §8 ranges).
+    # Basket pose +-3 cm / +-15 degrees, loop noise 1 mm, arm vertices noise 5 mm (the demo's noise ranges).
     rng = np.random.default_rng(12)
     decided = {"opposite": 0, "same": 0}
     for _ in range(30):

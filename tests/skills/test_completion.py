@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from behaviours.pick_place.grasp import complete_hidden_side
+from skills.grasping.completion import complete_hidden_side
 
 
 def test_mirrored_points_land_on_the_hidden_surface_of_a_lying_cylinder() -> None:

@@ -11,23 +11,22 @@ from typing import Any
 
 import numpy as np
 from py_trees.common import Status
-from py_trees.ports import NoDataAvailable, PortInformation
+from py_trees.ports import PortInformation
 
-from behaviours.pick_place.collision import HeldObject, WorkcellChecker, boxes_from_workcell, boxes_from_world
+from behaviours.pick_place.collision import boxes_from_world
 from behaviours.pick_place.common import (
-    SphereEstimates,
     arm_model,
     arm_q,
-    pose_down,
     read_held_object,
+    read_spheres,
     require_panda,
 )
 from bt.context import LeafContext
 from bt.ports import Leaf
-from skills.control.ik import solve_ik
-from skills.control.model import ArmModel
+from skills.planning.goal import carried_yaw, goal_configuration
 from skills.planning.rrt import PlanResult, plan_rrt, plan_rrt_connect
 from skills.planning.smoothing import shortcut, smooth_path
+from skills.planning.workcell import HeldObject, WorkcellChecker, boxes_from_workcell
 
 
 class Planner(str, enum.Enum):
@@ -35,61 +34,6 @@ class Planner(str, enum.Enum):
 
     RRT = "rrt"
     RRT_CONNECT = "rrt_connect"
-
-
-def end_effector_yaw(model: ArmModel, q: np.ndarray) -> float:
-    """Heading (rad) of the grasp frame's x axis projected on the floor."""
-    rotation = model.transform_ee_to_world(q)[:3, :3]
-    return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
-
-
-def goal_configuration(
-    model: ArmModel,
-    checker: WorkcellChecker,
-    position_world: np.ndarray,
-    yaw: float,
-    q_start: np.ndarray,
-    rng: np.random.Generator,
-    attempts: int = 6,
-) -> np.ndarray | None:
-    """A collision-free IK solution (rad) for the hand pointing down at ``position_world`` (m), or None.
-
-    The hand may point its fingers at ``yaw`` or ``yaw + pi`` (a parallel gripper is symmetric). Starts:
-    ``q_start`` with the base joint turned towards the goal (same elbow family as the start), then random
-    configurations. Among the free solutions the one closest to ``q_start`` wins, so the carry does not
-    flip the wrist; joint-limit margins of 0.1 rad keep the Reach below it room to move.
-    """
-    seed = q_start.copy()
-    seed[0] = np.clip(np.arctan2(position_world[1], position_world[0]), model.lower[0], model.upper[0])
-    lower, upper = model.lower + 0.1, model.upper - 0.1
-    best: np.ndarray | None = None
-    for attempt in range(attempts):
-        for turn in (0.0, np.pi):
-            start = seed if attempt == 0 else model.random_configuration(rng, margin=0.1)
-            result = solve_ik(
-                model,
-                pose_down(position_world, yaw + turn),
-                start,
-                rng,
-                position_tolerance=1e-3,
-                orientation_tolerance=1e-2,
-                max_restarts=2,
-            )
-            q = result.q
-            if not (result.success and np.all(q >= lower) and np.all(q <= upper) and checker.is_free(q)):
-                continue
-            if best is None or np.linalg.norm(q - q_start) < np.linalg.norm(best - q_start):
-                best = q
-        if best is not None and attempt >= 1:
-            break
-    return best
-
-
-def carried_yaw(model: ArmModel, q: np.ndarray, goal_world: np.ndarray) -> float:
-    """Hand yaw (rad) at the goal that keeps the hand's yaw relative to the arm (the base joint turns it)."""
-    hand = model.transform_ee_to_world(q)[:3, 3]
-    turn = np.arctan2(goal_world[1], goal_world[0]) - np.arctan2(hand[1], hand[0])
-    return end_effector_yaw(model, q) + float(turn)
 
 
 class Plan(Leaf, register=False):
@@ -169,24 +113,13 @@ class Plan(Leaf, register=False):
     def initialise(self) -> None:
         self.started = self.clock.now
 
-    def _spheres(self) -> SphereEstimates:
-        try:
-            value = self.get_input("spheres")
-        except NoDataAvailable:
-            return SphereEstimates.empty()
-        return (
-            SphereEstimates.from_blackboard(value).predicted(self.clock.now)
-            if value
-            else SphereEstimates.empty()
-        )
-
     def update(self) -> Status:
         workcell = self.get_input("workcell")
         boxes = boxes_from_workcell(workcell) if workcell else boxes_from_world(self.world)
         goal = np.asarray(self.get_input("goal_position"), float)
         if goal.shape != (3,):
             raise ValueError(f"goal_position needs 3 numbers (m), got {goal.tolist()}")
-        spheres = self._spheres()
+        spheres = read_spheres(self, self.clock.now)
         held = HeldObject(extent=read_held_object(self)) if self.get_input("holding") else None
         checker = WorkcellChecker(
             self.model, boxes, spheres.positions, spheres.radii + self.get_input("sphere_margin"), held=held

@@ -1,0 +1,166 @@
+"""The team state the basket leaves share on one blackboard entry (``{/shared/team}``, an in/out port).
+
+Every leaf refreshes its agent's :class:`Member` (base, hooking chain, time) on every tick, so partners see
+each other's current bases and chains; Scan adds the agent's cloud, Entangle its plan, agreement and hook,
+SecureCheck its verdict, ReleaseHook its withdrawal. Partners ask :class:`TeamState` what they need through
+its methods; no leaf spells the fields. Members keep the order in which they first published (the order
+partners are visited in, which a run's determinism depends on).
+
+Arrays are world-frame: bases [x, y, yaw] (m, m, rad), chains (m, 3) (m), paths (n, joints) (rad).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass
+class Plan:
+    """A hooking plan: the chain it ends in, the joint path to it, and its Gauss linking integral."""
+
+    chain: NDArray[np.float64]
+    path: NDArray[np.float64]
+    gli: float
+
+
+@dataclass
+class Member:
+    """What one agent has published.
+
+    Attributes:
+        base: Its base pose.
+        chain: Its hooking arm's chain.
+        published_at: Sim time (s) of its last refresh.
+        scan: Its camera's cloud (Scan).
+        plan: The plan it published or agreed on (Entangle).
+        plan_joints: The end configuration (rad) of the last plan it published for alike partners to mirror;
+            it stays across attempts as a hint.
+        agreed: A partner found a secure pair with this plan, or this agent with a partner's.
+        hooked_at: Sim time (s) its arm reached the plan's end (None: not hooked).
+        withdrawn: Its arm left the loop again (ReleaseHook).
+        secure_at: Sim time (s) its SecureCheck passed.
+        abandoned_at: Sim time (s) its Entangle attempt ended without a hook.
+    """
+
+    base: NDArray[np.float64] | None = None
+    chain: NDArray[np.float64] | None = None
+    published_at: float = -1e9
+    scan: NDArray[np.float64] | None = None
+    plan: Plan | None = None
+    plan_joints: NDArray[np.float64] | None = None
+    agreed: bool = False
+    hooked_at: float | None = None
+    withdrawn: bool = False
+    secure_at: float | None = None
+    abandoned_at: float | None = None
+
+    @property
+    def hooked(self) -> bool:
+        return self.hooked_at is not None
+
+    def start_attempt(self) -> None:
+        """Forget the last entangling attempt (plan, agreement, hook, verdict, abandonment)."""
+        self.plan = None
+        self.agreed = False
+        self.hooked_at = None
+        self.withdrawn = False
+        self.secure_at = None
+        self.abandoned_at = None
+
+
+@dataclass
+class SharedScan:
+    """The object the first agent to merge the views found: its cloud and the split of the loop's edges."""
+
+    object_cloud: NDArray[np.float64]
+    edge_owner: dict[str, list[int]]
+
+
+@dataclass(repr=False)
+class TeamState:
+    """The team's members by agent name, and the shared scan result."""
+
+    members: dict[str, Member] = field(default_factory=dict)
+    scan: SharedScan | None = None
+
+    def __repr__(self) -> str:
+        return f"TeamState({', '.join(self.members)})"
+
+    def member(self, name: str) -> Member:
+        """The member ``name``, added (last) when it has not published yet."""
+        return self.members.setdefault(name, Member())
+
+    def partners(self, me: str) -> dict[str, Member]:
+        """Every member but ``me``, in publishing order."""
+        return {name: member for name, member in self.members.items() if name != me}
+
+    def scans(self) -> dict[str, NDArray[np.float64]]:
+        """Member -> cloud, for the members that shared one (``me`` included), in publishing order."""
+        return {name: m.scan for name, m in self.members.items() if m.scan is not None}
+
+    def partner_current_chains(self, me: str) -> list[NDArray[np.float64]]:
+        """Each partner's current chain (the partners that published one)."""
+        return [m.chain for m in self.partners(me).values() if m.chain is not None]
+
+    def is_hooked(self, name: str) -> bool:
+        """Whether member ``name`` has hooked (False for an unknown name)."""
+        member = self.members.get(name)
+        return member is not None and member.hooked
+
+    def partner_plans(self, me: str) -> dict[str, NDArray[np.float64]]:
+        """Partner -> the chain of its published plan."""
+        return {name: m.plan.chain for name, m in self.partners(me).items() if m.plan is not None}
+
+    def partner_chains(self, me: str) -> list[NDArray[np.float64]]:
+        """Each partner's plan chain, or its current chain before it published a plan."""
+        chains = []
+        for member in self.partners(me).values():
+            if member.plan is not None:
+                chains.append(member.plan.chain)
+            elif member.chain is not None:
+                chains.append(member.chain)
+        return chains
+
+    def published_since(self, me: str, time: float) -> dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """Partner -> (base, chain), for the partners that refreshed them at or after ``time`` (s)."""
+        return {
+            name: (m.base, m.chain)
+            for name, m in self.partners(me).items()
+            if m.base is not None and m.chain is not None and m.published_at >= time
+        }
+
+    def abandoned_since(self, me: str, time: float) -> str | None:
+        """The first partner (by name) whose entangling attempt ended without a hook at or after ``time``."""
+        for name, member in sorted(self.partners(me).items()):
+            if member.abandoned_at is not None and member.abandoned_at >= time:
+                return name
+        return None
+
+    def agree(self, me: str, partner: str, plan: Plan) -> None:
+        """``me`` found ``plan`` secure with ``partner``'s published plan: both are agreed."""
+        mine = self.member(me)
+        mine.plan = plan
+        mine.agreed = True
+        self.members[partner].agreed = True
+
+    def hooked_partners(self, me: str, now: float, max_age: float) -> dict[str, Member]:
+        """Partners that hooked, with a chain at most ``max_age`` s old or a passed SecureCheck of their own
+        (they then hold still at the next barrier and no longer publish)."""
+        return {
+            name: m
+            for name, m in self.partners(me).items()
+            if m.hooked and (now - m.published_at <= max_age or m.secure_at is not None)
+        }
+
+    def hooked_after_and_holding(self, me: str) -> list[str]:
+        """Partners that hooked after ``me`` and have not withdrawn yet (arms leave in reverse order)."""
+        mine = self.member(me).hooked_at
+        first = 0.0 if mine is None else mine
+        return [
+            name
+            for name, m in self.partners(me).items()
+            if m.hooked_at is not None and m.hooked_at > first and not m.withdrawn
+        ]
