@@ -1,4 +1,4 @@
-"""Built-in leaves, one per file, grouped by task: generic/, pick_place/, basket/. Registered with the
+"""Built-in leaves, one per file, grouped by task: generic/, arm/, pick_place/, basket/. Registered with the
 framework through the ``bt.leaves`` entry point (``behaviours:LEAVES``); docs/leaves.md tells how to write one.
 """
 
