@@ -13,12 +13,12 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from bt.errors import Location, SpecError, SpecErrors, suggestion
-from bt.yamlsrc import Y, load_text
+from bt.yamlsrc import LocatedValue, load_text
 
 _CLOSED_TO_NEW = {"blackboard", "shared"}
 
 
-def parse_assignment(text: str) -> tuple[str, Y]:
+def parse_assignment(text: str) -> tuple[str, LocatedValue]:
     """Split ``path=value`` and parse the value.
 
     Raises:
@@ -35,16 +35,16 @@ def parse_assignment(text: str) -> tuple[str, Y]:
     return path, _relocate(value, where)
 
 
-def _relocate(y: Y, where: Location) -> Y:
+def _relocate(y: LocatedValue, where: Location) -> LocatedValue:
     """Give every part of an override value the override's own location."""
     if y.is_map:
-        return Y({k: _relocate(v, where) for k, v in y.value.items()}, where, {k: where for k in y.value})
+        return LocatedValue({k: _relocate(v, where) for k, v in y.value.items()}, where, {k: where for k in y.value})
     if y.is_seq:
-        return Y([_relocate(v, where) for v in y.value], where)
-    return Y(y.value, where)
+        return LocatedValue([_relocate(v, where) for v in y.value], where)
+    return LocatedValue(y.value, where)
 
 
-def apply_overrides(root: Y, assignments: Iterable[str]) -> Y:
+def apply_overrides(root: LocatedValue, assignments: Iterable[str]) -> LocatedValue:
     """Apply ``path=value`` assignments to a loaded scenario (in place) and return it.
 
     Raises:
@@ -65,13 +65,13 @@ def apply_overrides(root: Y, assignments: Iterable[str]) -> Y:
     return root
 
 
-def _assign(root: Y, parts: list[str], value: Y, where: Location) -> SpecError | None:
+def _assign(root: LocatedValue, parts: list[str], value: LocatedValue, where: Location) -> SpecError | None:
     node = root
     for depth, part in enumerate(parts):
         here = ".".join(parts[:depth]) or "the scenario"
         if not node.is_map:
             if depth == 1 and parts[0] == "world" and node.value in ("none", None):
-                node.value, node.key_locs = {"scene": Y("none", where)}, {"scene": where}
+                node.value, node.key_locs = {"scene": LocatedValue("none", where)}, {"scene": where}
             else:
                 return SpecError(where, f"'{here}' is not a mapping")
         parent = parts[depth - 1] if depth else ""
@@ -79,7 +79,7 @@ def _assign(root: Y, parts: list[str], value: Y, where: Location) -> SpecError |
             if parent in _CLOSED_TO_NEW or (depth == 1 and parts[0] == "agents"):
                 what = "agent" if parent == "agents" else "key"
                 return SpecError(where, f"no {what} '{part}' in '{here}'", hint=suggestion(part, node.value))
-            node.value[part] = value if depth == len(parts) - 1 else Y({}, where)
+            node.value[part] = value if depth == len(parts) - 1 else LocatedValue({}, where)
             node.key_locs[part] = where
         elif depth == len(parts) - 1:
             node.value[part] = value

@@ -46,7 +46,7 @@ from bt.script.enums import script_enums
 from bt.sync import SyncMode
 from bt.types import ConversionError, convert, type_name
 from bt.xmlsrc import XML_SUFFIXES, is_xml_path, load_xml_file
-from bt.yamlsrc import Y, load_file
+from bt.yamlsrc import LocatedValue, load_file
 
 _KEY_RE = re.compile(r"^/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$")
 _NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
@@ -158,7 +158,7 @@ class TreeDef:
     """A tree definition before it is instantiated for an agent."""
 
     tree_id: str
-    node: Y
+    node: LocatedValue
     file: str
 
 
@@ -211,7 +211,7 @@ class Loader:
         return rel if not rel.startswith("..") else path
 
     # -- entry points -------------------------------------------------------------------------------------
-    def read(self, path: str) -> Y:
+    def read(self, path: str) -> LocatedValue:
         """A scenario or tree file as located values: YAML, or BT.CPP XML (``.xml``, see :mod:`bt.xmlsrc`)."""
         if is_xml_path(path):
             return load_xml_file(path, self.registry, self._display(path))
@@ -224,7 +224,7 @@ class Loader:
             return self._scenario(path, y)
         return self.load_tree(path, y, agent)
 
-    def load_tree(self, path: str, y: Y, agent: str | None = None) -> list[AgentSpec]:
+    def load_tree(self, path: str, y: LocatedValue, agent: str | None = None) -> list[AgentSpec]:
         """Validate a tree file already read (``y``, from :meth:`read`) as one agent's tree."""
         library = self._library(path, y, ())
         self._raise_if_errors()
@@ -251,12 +251,12 @@ class Loader:
             apply_overrides(y, overrides)
         return self._scenario(path, y)
 
-    def scenario_from(self, path: str, y: Y) -> Scenario:
+    def scenario_from(self, path: str, y: LocatedValue) -> Scenario:
         """Validate a scenario already held as located values (``path`` resolves its relative tree files)."""
         return self._scenario(path, y)
 
     # -- scenario -----------------------------------------------------------------------------------------
-    def _scenario(self, path: str, y: Y) -> Scenario:
+    def _scenario(self, path: str, y: LocatedValue) -> Scenario:
         shown = self._display(path)
         if not y.is_map:
             self._err(y.loc, "a scenario file is a mapping with 'world' and 'agents'")
@@ -295,7 +295,7 @@ class Loader:
         self._raise_if_errors()
         return Scenario(path, name, world, agents, shared, barriers)
 
-    def _world(self, y: Y | None, file_loc: Location) -> WorldSpec:
+    def _world(self, y: LocatedValue | None, file_loc: Location) -> WorldSpec:
         spec = WorldSpec(loc=file_loc)
         if y is None:
             self._err(file_loc, "missing 'world' (use 'world: none' for a tree without physics)")
@@ -347,7 +347,7 @@ class Loader:
             self._check_scene(spec, y)
         return spec
 
-    def _declared_scene(self, world: WorldSpec, y: Y | None, scenario_path: str) -> None:
+    def _declared_scene(self, world: WorldSpec, y: LocatedValue | None, scenario_path: str) -> None:
         """The ``objects`` and ``cameras`` of the world section (see :mod:`bt.sim.scene_spec`)."""
         if y is None or not y.is_map or not ({"objects", "cameras"} & set(y.value)):
             return
@@ -368,7 +368,7 @@ class Loader:
             return None
         return SCENES, ROBOT_MODELS
 
-    def _check_scene(self, spec: WorldSpec, y: Y) -> None:
+    def _check_scene(self, spec: WorldSpec, y: LocatedValue) -> None:
         catalog = self._sim_catalog()
         if catalog is None:
             return
@@ -383,7 +383,7 @@ class Loader:
         options_y = y.value.get("options")
         spec.options = self._options(declared, options_y, f"world.options ({spec.scene})", "world")
 
-    def _options(self, declared: dict[str, Any], y: Y | None, what: str, path: str) -> dict[str, Any]:
+    def _options(self, declared: dict[str, Any], y: LocatedValue | None, what: str, path: str) -> dict[str, Any]:
         values = {name: opt.default for name, opt in declared.items()}
         if y is None:
             return values
@@ -411,7 +411,7 @@ class Loader:
             values[key] = value
         return values
 
-    def _agent(self, name: str, name_loc: Location, y: Y, scenario_path: str, world: WorldSpec) -> AgentSpec | None:
+    def _agent(self, name: str, name_loc: Location, y: LocatedValue, scenario_path: str, world: WorldSpec) -> AgentSpec | None:
         if not _NAME_RE.match(name) or name in RESERVED_NAMESPACES:
             self._err(name_loc, f"invalid agent name '{name}' (letters, digits, _ and -; 'shared' is reserved)")
             return None
@@ -443,7 +443,7 @@ class Loader:
             return None
         return AgentSpec(name, root, robot, blackboard, library.file, name_loc)
 
-    def _robot(self, agent: str, y: Y | None, world: WorldSpec, scenario_path: str = "") -> dict[str, Any] | None:
+    def _robot(self, agent: str, y: LocatedValue | None, world: WorldSpec, scenario_path: str = "") -> dict[str, Any] | None:
         if y is None:
             return None
         if world.scene == "none":
@@ -476,11 +476,11 @@ class Loader:
             self._err(model_y.loc, f"unknown robot model '{model_y.value}'", agent, suggestion(str(model_y.value), models))
             return None
         declared = models[model_y.value].OPTIONS
-        rest = Y({k: v for k, v in y.value.items() if k not in ("model", "base")}, y.loc, y.key_locs)
+        rest = LocatedValue({k: v for k, v in y.value.items() if k not in ("model", "base")}, y.loc, y.key_locs)
         robot.update(self._options(declared, rest, f"robot ({model_y.value})", agent))
         return robot
 
-    def _urdf_robot(self, agent: str, y: Y, scenario_path: str) -> dict[str, Any] | None:
+    def _urdf_robot(self, agent: str, y: LocatedValue, scenario_path: str) -> dict[str, Any] | None:
         """A robot built from a URDF (see :mod:`bt.sim.robot_spec`), its base checked like a model's."""
         from bt.sim.robot_spec import check_urdf_robot
 
@@ -493,7 +493,7 @@ class Loader:
                 self._err(base_y.loc, f"robot.base is [x, y, z, yaw_deg]: {exc}", agent)
         return robot
 
-    def _blackboard_values(self, y: Y, owner: str) -> dict[str, Any]:
+    def _blackboard_values(self, y: LocatedValue, owner: str) -> dict[str, Any]:
         if not y.is_map:
             self._err(y.loc, f"'{'shared' if owner == 'shared' else 'blackboard'}' must map keys to values", owner)
             return {}
@@ -521,7 +521,7 @@ class Loader:
             return None
         return self._library(path, y, stack)
 
-    def _library(self, path: str, y: Y, stack: tuple[str, ...], inline_for: str | None = None) -> TreeLibrary | None:
+    def _library(self, path: str, y: LocatedValue, stack: tuple[str, ...], inline_for: str | None = None) -> TreeLibrary | None:
         path = os.path.abspath(path)
         stem = inline_for or os.path.splitext(os.path.basename(path))[0]
         is_library = y.is_map and bool(y.value) and set(y.value) <= {"include", "trees", "main"}
@@ -594,7 +594,7 @@ class Loader:
         scope = _Scope(agent, "/" + agent, {}, library, (library.main,))
         return self._node(tree.node, scope, agent, Counter())
 
-    def _parse_node(self, y: Y, parent_path: str) -> tuple[str, Location, Y | None] | None:
+    def _parse_node(self, y: LocatedValue, parent_path: str) -> tuple[str, Location, LocatedValue | None] | None:
         if isinstance(y.value, str):
             return y.value, y.loc, None
         if not y.is_map or len(y.value) != 1:
@@ -614,12 +614,12 @@ class Loader:
             return None
         return tag, y.key_loc(tag), body
 
-    def _node(self, y: Y, scope: _Scope, parent_path: str, siblings: Counter) -> NodeSpec | None:
+    def _node(self, y: LocatedValue, scope: _Scope, parent_path: str, siblings: Counter) -> NodeSpec | None:
         parsed = self._parse_node(y, parent_path)
         if parsed is None:
             return None
         tag, loc, body = parsed
-        attrs: dict[str, Y] = dict(body.value) if body is not None else {}
+        attrs: dict[str, LocatedValue] = dict(body.value) if body is not None else {}
         key_locs = body.key_locs if body is not None else {}
         control = control_for(tag, set(attrs))
         leaf = self.registry[tag] if tag in self.registry else None
@@ -661,7 +661,7 @@ class Loader:
             spec.conditions = conditions
         return spec
 
-    def _control(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+    def _control(self, control: ControlDef, attrs: dict[str, LocatedValue], key_locs: dict[str, Location], loc: Location,
                  label: str, path: str, scope: _Scope) -> NodeSpec | None:
         structural = STRUCTURAL_KEYS[control.kind]
         other = "child" if structural == "children" else "children"
@@ -725,7 +725,7 @@ class Loader:
         self._check_btcpp_control(spec, key_locs, loc)
         return spec
 
-    def _params(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+    def _params(self, control: ControlDef, attrs: dict[str, LocatedValue], key_locs: dict[str, Location], loc: Location,
                 path: str, scope: _Scope) -> dict[str, Any]:
         params: dict[str, Any] = {}
         for key, value_y in attrs.items():
@@ -780,7 +780,7 @@ class Loader:
                     params[key] = param.default
         return params
 
-    def _leaf(self, leaf: LeafInfo, tag: str, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+    def _leaf(self, leaf: LeafInfo, tag: str, attrs: dict[str, LocatedValue], key_locs: dict[str, Location], loc: Location,
               label: str, path: str, scope: _Scope) -> NodeSpec:
         spec = NodeSpec(tag, "leaf", label, path, loc, leaf=leaf, namespace=scope.namespace)
         inputs, outputs, inouts = leaf.inputs, leaf.outputs, leaf.inouts
@@ -857,7 +857,7 @@ class Loader:
             return self._reference(raw, loc, path, scope.autoremap, want_ref)
         return Ref(f"{scope.namespace}/{key}")
 
-    def _subtree(self, control: ControlDef, attrs: dict[str, Y], key_locs: dict[str, Location], loc: Location,
+    def _subtree(self, control: ControlDef, attrs: dict[str, LocatedValue], key_locs: dict[str, Location], loc: Location,
                  label: str, path: str, scope: _Scope) -> NodeSpec | None:
         attrs, autoremap = self._btcpp_subtree_attrs(attrs, key_locs, path)
         for key in attrs:
@@ -919,7 +919,7 @@ class Loader:
             self._enum_names = script_enums(self.registry)
         return self._enum_names
 
-    def _conditions(self, attrs: dict[str, Y], path: str, scope: _Scope) -> dict[str, Program]:
+    def _conditions(self, attrs: dict[str, LocatedValue], path: str, scope: _Scope) -> dict[str, Program]:
         """Take the pre/post-condition scripts (``_skipIf``, ``_onSuccess``, ...) out of a node's attributes."""
         found: dict[str, Program] = {}
         for key in (*PRE_CONDITIONS, *POST_CONDITIONS):
@@ -930,7 +930,7 @@ class Loader:
                     found[key] = program
         return found
 
-    def _script(self, y: Y, path: str, scope: _Scope) -> Program | None:
+    def _script(self, y: LocatedValue, path: str, scope: _Scope) -> Program | None:
         """Compile a script at load time; a syntax error is located inside the script text."""
         text = y.value
         if isinstance(text, bool):
@@ -966,8 +966,8 @@ class Loader:
                 return f"{scope.namespace}/{name}"
             scope = scope.autoremap
 
-    def _btcpp_leaf_ports(self, leaf: LeafInfo, attrs: dict[str, Y], key_locs: dict[str, Location],
-                          loc: Location, path: str, scope: _Scope) -> tuple[dict[str, Y], dict[str, Location]]:
+    def _btcpp_leaf_ports(self, leaf: LeafInfo, attrs: dict[str, LocatedValue], key_locs: dict[str, Location],
+                          loc: Location, path: str, scope: _Scope) -> tuple[dict[str, LocatedValue], dict[str, Location]]:
         """Bare key names of built-in leaves (``output_key: goal``), and ports of which at least one is needed."""
         bare: tuple[str, ...] = getattr(leaf.cls, "BARE_KEY_PORTS", ())
         one_of: tuple[str, ...] = getattr(leaf.cls, "ONE_OF", ())
@@ -987,11 +987,11 @@ class Loader:
             raw = value_y.value
             if isinstance(raw, str) and not raw.startswith("{") and _KEY_RE.match(raw.lstrip("@")):
                 key = f"/{scope.agent}/{raw[1:]}" if raw.startswith("@") else raw  # @: the root blackboard
-                attrs[port] = Y("{" + key + "}", value_y.loc, style=value_y.style)
+                attrs[port] = LocatedValue("{" + key + "}", value_y.loc, style=value_y.style)
         return attrs, key_locs
 
-    def _btcpp_subtree_attrs(self, attrs: dict[str, Y], key_locs: dict[str, Location],
-                             path: str) -> tuple[dict[str, Y], bool]:
+    def _btcpp_subtree_attrs(self, attrs: dict[str, LocatedValue], key_locs: dict[str, Location],
+                             path: str) -> tuple[dict[str, LocatedValue], bool]:
         """BT.CPP's SubTree form: ``ID``, ports remapped as attributes (``inner: "{outer}"``), ``_autoremap``."""
         attrs = dict(attrs)
         autoremap = False
@@ -1021,7 +1021,7 @@ class Loader:
                 merged_locs[key] = key_locs[key]
                 del attrs[key]
             first = next(iter(extra.values()))
-            attrs["remap"] = Y(merged, remap_y.loc if remap_y is not None else first.loc, merged_locs)
+            attrs["remap"] = LocatedValue(merged, remap_y.loc if remap_y is not None else first.loc, merged_locs)
         return attrs, autoremap
 
     def _check_btcpp_control(self, spec: NodeSpec, key_locs: dict[str, Location], loc: Location) -> None:
@@ -1059,7 +1059,7 @@ class Loader:
                 self._err(key_locs.get("max_failures", loc), f"'max_failures' is {value} but the ParallelAll has "
                           f"{count} children: it could never fail", path)
 
-def _script_location(y: Y, line: int, column: int) -> Location:
+def _script_location(y: LocatedValue, line: int, column: int) -> Location:
     """Where a script's (line, column) is in the file: the scalar's place plus the offset inside it."""
     loc = y.loc
     if loc.line <= 0:
@@ -1078,11 +1078,11 @@ def _script_location(y: Y, line: int, column: int) -> Location:
     return Location(loc.file, loc.line + line - 1, column)
 
 
-def _relative_keys(y: Y) -> set[str]:
+def _relative_keys(y: LocatedValue) -> set[str]:
     """The relative ``{key}`` names a tree refers to (the keys a SubTree may remap)."""
     found: set[str] = set()
 
-    def visit(node: Y) -> None:
+    def visit(node: LocatedValue) -> None:
         if node.is_map:
             for value in node.value.values():
                 visit(value)
@@ -1094,7 +1094,7 @@ def _relative_keys(y: Y) -> set[str]:
             if key and not key.startswith("/"):
                 found.add(key.split("/")[0])
 
-    def visit_scripts(node: Y, key: str = "") -> None:
+    def visit_scripts(node: LocatedValue, key: str = "") -> None:
         # Scripts name keys without braces: _skipIf, Script's code, Precondition's if, SetBlackboard's output_key.
         if node.is_map:
             for name, value in node.value.items():

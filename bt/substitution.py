@@ -44,7 +44,7 @@ from bt.errors import Location, SpecError, SpecErrors, suggestion
 from bt.ports import Leaf
 from bt.registry import LeafInfo, Registry
 from bt.spec import AgentSpec, NodeSpec
-from bt.yamlsrc import Y, decode, load_text
+from bt.yamlsrc import LocatedValue, decode, load_text
 
 STATUSES = {"SUCCESS": Status.SUCCESS, "FAILURE": Status.FAILURE, "RUNNING": Status.RUNNING}
 STATUS_ENUMS = {"IDLE": 0, "RUNNING": 1, "SUCCESS": 2, "FAILURE": 3, "SKIPPED": 4}
@@ -186,7 +186,7 @@ class _Reader:
     def _err(self, loc: Location, message: str, hint: str = "") -> None:
         self.errors.append(SpecError(loc, message, hint=hint))
 
-    def rules(self, y: Y) -> list[Rule]:
+    def rules(self, y: LocatedValue) -> list[Rule]:
         if not y.is_map:
             self._err(y.loc, "a substitution file is a mapping with 'SubstitutionRules' (and 'TestNodeConfigs')")
             raise SpecErrors(self.errors)
@@ -227,7 +227,7 @@ class _Reader:
             raise SpecErrors(self.errors)
         return rules
 
-    def config(self, name: str, y: Y) -> TestNodeConfig | None:
+    def config(self, name: str, y: LocatedValue) -> TestNodeConfig | None:
         if not y.is_map:
             self._err(y.loc, f"test node config '{name}' must be a mapping")
             return None
@@ -265,7 +265,7 @@ class _Reader:
             return None
         return TestNodeConfig(name, **values)
 
-    def script(self, y: Y, what: str) -> Any:
+    def script(self, y: LocatedValue, what: str) -> Any:
         """A script compiled once, now; called later with the node's blackboard namespace."""
         if not isinstance(y.value, str):
             self._err(y.loc, f"{what} must be a script (a string)")

@@ -61,7 +61,7 @@ def convert(value: Any, tp: Any) -> Any:
     """Convert a plain YAML value to the declared type.
 
     Args:
-        value: A plain value (from :meth:`bt.yamlsrc.Y.plain`).
+        value: A plain value (from :meth:`bt.yamlsrc.LocatedValue.plain`).
         tp: The declared type.
 
     Returns:

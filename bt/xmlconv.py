@@ -39,7 +39,7 @@ from bt.errors import Location, SpecError, SpecErrors
 from bt.registry import Registry
 from bt.spec import Loader, Scenario
 from bt.xmlsrc import load_xml_bytes
-from bt.yamlsrc import Y
+from bt.yamlsrc import LocatedValue
 
 _LIBRARY_KEYS = {"include", "trees", "main"}
 
@@ -62,7 +62,7 @@ def tree_file_to_xml(path: str, registry: Registry) -> str:
     loaded = loader.load(path)
     if isinstance(loaded, Scenario):
         raise SpecErrors([SpecError(Location(path, 1, 1), "a scenario file; convert each agent's tree file instead")])
-    trees: dict[str, Y] = {}
+    trees: dict[str, LocatedValue] = {}
     main = _collect(os.path.abspath(path), trees, set(), loader)
     root = ET.Element("root", {"BTCPP_format": "4", "main_tree_to_execute": main})
     for tree_id, node in trees.items():
@@ -72,7 +72,7 @@ def tree_file_to_xml(path: str, registry: Registry) -> str:
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
-def _collect(path: str, trees: dict[str, Y], seen: set[str], loader: Loader) -> str:
+def _collect(path: str, trees: dict[str, LocatedValue], seen: set[str], loader: Loader) -> str:
     """Add the trees of ``path`` (includes first) to ``trees``; return the file's main tree id."""
     seen.add(path)
     y = loader.read(path)
@@ -96,7 +96,7 @@ def _collect(path: str, trees: dict[str, Y], seen: set[str], loader: Loader) -> 
     return own[0][0] if own else included_first
 
 
-def _element(y: Y, siblings: Counter) -> ET.Element:
+def _element(y: LocatedValue, siblings: Counter) -> ET.Element:
     if isinstance(y.value, str):
         tag, body = y.value, None
     else:
@@ -104,7 +104,7 @@ def _element(y: Y, siblings: Counter) -> ET.Element:
         if body.value is None and not body.is_map:
             body = None
     attrs: dict[str, str] = {}
-    children: list[Y] = []
+    children: list[LocatedValue] = []
     items = dict(body.value) if body is not None else {}
     name = items.pop("name", None)
     label = name.value if name is not None else None
@@ -138,11 +138,11 @@ def _element(y: Y, siblings: Counter) -> ET.Element:
     return element
 
 
-def _attribute(y: Y) -> str:
+def _attribute(y: LocatedValue) -> str:
     return _text(y.plain(), y)
 
 
-def _text(value: Any, y: Y) -> str:
+def _text(value: Any, y: LocatedValue) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float, str)):
@@ -183,7 +183,7 @@ def xml_file_to_yaml(path: str, registry: Registry) -> str:
     return _library_yaml(y)
 
 
-def _library_yaml(y: Y) -> str:
+def _library_yaml(y: LocatedValue) -> str:
     library = y.plain()
     ordered = {key: library[key] for key in ("include", "main", "trees") if key in library}
     return yaml.safe_dump(ordered, sort_keys=False, default_flow_style=None, width=110, allow_unicode=True)

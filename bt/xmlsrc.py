@@ -1,6 +1,6 @@
 """BehaviorTree.CPP v4 XML documents as located tree libraries.
 
-:func:`load_xml_file` reads a ``<root BTCPP_format="4">`` document into the same located :class:`bt.yamlsrc.Y`
+:func:`load_xml_file` reads a ``<root BTCPP_format="4">`` document into the same located :class:`bt.yamlsrc.LocatedValue`
 values a YAML tree library gives (``include``, ``main``, ``trees``), so :class:`bt.spec.Loader` validates both
 alike and every error points at the XML line and column:
 
@@ -34,7 +34,7 @@ from xml.parsers import expat
 from bt.catalog import Reference, control_for
 from bt.errors import Location, SpecError, SpecErrors, suggestion
 from bt.registry import Registry
-from bt.yamlsrc import Y
+from bt.yamlsrc import LocatedValue
 
 XML_SUFFIXES = (".xml",)
 _V3_CATEGORIES = ("Action", "Condition", "Control", "Decorator")
@@ -193,7 +193,7 @@ def read_bytes(path: str, display: str) -> bytes:
         raise SpecErrors([SpecError(Location(display), f"cannot read file: {exc.strerror or exc}")]) from None
 
 
-def load_xml_file(path: str, registry: Registry, display_name: str | None = None) -> Y:
+def load_xml_file(path: str, registry: Registry, display_name: str | None = None) -> LocatedValue:
     """Read a BT.CPP XML document as a located tree library (see the module docstring).
 
     Raises:
@@ -203,13 +203,13 @@ def load_xml_file(path: str, registry: Registry, display_name: str | None = None
     return load_xml_bytes(read_bytes(path, name), name, registry)
 
 
-def load_xml_bytes(data: bytes, file: str, registry: Registry) -> Y:
+def load_xml_bytes(data: bytes, file: str, registry: Registry) -> LocatedValue:
     """:func:`load_xml_file` on a document already in memory (``file`` names it in errors)."""
     root = parse_xml(data, file)
     return _Reader(registry).library(root)
 
 
-def main_tree_problem(root_y: Y, file: str) -> SpecError | None:
+def main_tree_problem(root_y: LocatedValue, file: str) -> SpecError | None:
     """A document with several trees and no ``main_tree_to_execute`` cannot be run: which one?"""
     trees = root_y.value.get("trees")
     if "main" in root_y.value or trees is None or len(trees.value) < 2:
@@ -227,7 +227,7 @@ class _Reader:
     def _err(self, loc: Location, message: str, hint: str = "") -> None:
         self.errors.append(SpecError(loc, message, hint=hint))
 
-    def library(self, root: Element) -> Y:
+    def library(self, root: Element) -> LocatedValue:
         if root.tag != "root":
             self._err(root.loc, f"the document element is <{root.tag}>; a BT.CPP tree file starts with <root>",
                       "wrap the trees in <root BTCPP_format=\"4\"> ... </root>")
@@ -241,10 +241,10 @@ class _Reader:
             if key not in ("BTCPP_format", "main_tree_to_execute"):
                 self._err(root.attr_locs.get(key, root.loc), f"unknown attribute '{key}' of <root>",
                           suggestion(key, ["BTCPP_format", "main_tree_to_execute"]))
-        out: dict[str, Y] = {}
+        out: dict[str, LocatedValue] = {}
         key_locs: dict[str, Location] = {}
-        includes: list[Y] = []
-        trees: dict[str, Y] = {}
+        includes: list[LocatedValue] = []
+        trees: dict[str, LocatedValue] = {}
         tree_locs: dict[str, Location] = {}
         for child in root.children:
             if child.tag == "include":
@@ -256,7 +256,7 @@ class _Reader:
                     self._err(child.attr_locs.get("ros_pkg", child.loc),
                               "<include ros_pkg=...> needs ROS; give a path relative to this file")
                     continue
-                includes.append(Y(path, child.attr_locs.get("path", child.loc)))
+                includes.append(LocatedValue(path, child.attr_locs.get("path", child.loc)))
                 key_locs.setdefault("include", child.loc)
             elif child.tag == "BehaviorTree":
                 tree_id = child.attrs.get("ID")
@@ -279,21 +279,21 @@ class _Reader:
             elif child.tag != "TreeNodesModel":
                 self._err(child.loc, f"unknown element <{child.tag}> in <root>", suggestion(child.tag, _TOP_LEVEL))
         if includes:
-            out["include"] = Y(includes, includes[0].loc)
+            out["include"] = LocatedValue(includes, includes[0].loc)
         main = root.attrs.get("main_tree_to_execute")
         if main:
-            out["main"] = Y(main, root.attr_locs.get("main_tree_to_execute", root.loc))
+            out["main"] = LocatedValue(main, root.attr_locs.get("main_tree_to_execute", root.loc))
             key_locs["main"] = out["main"].loc
         if trees:
-            out["trees"] = Y(trees, root.loc, tree_locs)
+            out["trees"] = LocatedValue(trees, root.loc, tree_locs)
             key_locs["trees"] = root.loc
         elif not includes and not self.errors:
             self._err(root.loc, "the document defines no <BehaviorTree>")
         if self.errors:
             raise SpecErrors(self.errors)
-        return Y(out, root.loc, key_locs)
+        return LocatedValue(out, root.loc, key_locs)
 
-    def node(self, element: Element) -> Y:
+    def node(self, element: Element) -> LocatedValue:
         tag = element.tag
         attrs = dict(element.attrs)
         attr_locs = dict(element.attr_locs)
@@ -301,7 +301,7 @@ class _Reader:
             tag = attrs.pop("ID")
         for key in _METADATA & attrs.keys():
             del attrs[key]
-        body: dict[str, Y] = {}
+        body: dict[str, LocatedValue] = {}
         locs: dict[str, Location] = {}
 
         def put(key: str, value: Any) -> None:
@@ -320,11 +320,11 @@ class _Reader:
         control = control_for(tag, set(attrs))  # BT.CPP's Sequence, Parallel... unless py_trees' parameters
         if tag == "SubTree" or (control is not None and control.kind == "subtree"):
             if "ID" in attrs:
-                body["id"] = Y(attrs.pop("ID"), attr_locs.get("ID", element.loc))
+                body["id"] = LocatedValue(attrs.pop("ID"), attr_locs.get("ID", element.loc))
                 locs["id"] = body["id"].loc
                 if body.get("name") is not None and body["name"].value == body["id"].value:
                     del body["name"]
-            remap: dict[str, Y] = {}
+            remap: dict[str, LocatedValue] = {}
             remap_locs: dict[str, Location] = {}
             for key, text in attrs.items():
                 loc = attr_locs.get(key, element.loc)
@@ -334,7 +334,7 @@ class _Reader:
                 remap[key] = _located(_remapped(key, text), loc)
                 remap_locs[key] = element.name_locs.get(key, loc)
             if remap:
-                body["remap"] = Y(remap, next(iter(remap_locs.values())), remap_locs)
+                body["remap"] = LocatedValue(remap, next(iter(remap_locs.values())), remap_locs)
                 locs["remap"] = body["remap"].loc
             if kids:
                 self._err(kids[0].loc, "<SubTree> takes no children: it names a <BehaviorTree> by its ID")
@@ -344,7 +344,7 @@ class _Reader:
                 put(key, _typed(_same_name(key, text), param.type) if param is not None else text)
             structural = "child" if control.kind == "decorator" else "children"
             one_child = control.kind == "decorator" and len(kids) == 1
-            body[structural] = kids[0] if one_child else Y(kids, kids_loc)  # else the loader counts them
+            body[structural] = kids[0] if one_child else LocatedValue(kids, kids_loc)  # else the loader counts them
             locs[structural] = kids_loc
         elif tag in self.registry:
             leaf = self.registry[tag]
@@ -358,14 +358,14 @@ class _Reader:
             for key, text in attrs.items():
                 put(key, text)  # the loader reports the unknown tag, with the closest names
             if kids:
-                body["children"] = Y(kids, kids_loc)
-        return Y({tag: Y(body, element.loc, locs)}, element.loc, {tag: element.loc})
+                body["children"] = LocatedValue(kids, kids_loc)
+        return LocatedValue({tag: LocatedValue(body, element.loc, locs)}, element.loc, {tag: element.loc})
 
 
-def _located(value: Any, loc: Location) -> Y:
+def _located(value: Any, loc: Location) -> LocatedValue:
     if isinstance(value, list):
-        return Y([_located(item, loc) for item in value], loc)
-    return Y(value, loc)
+        return LocatedValue([_located(item, loc) for item in value], loc)
+    return LocatedValue(value, loc)
 
 
 def _same_name(port: str, text: str) -> str:

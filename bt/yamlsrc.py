@@ -3,7 +3,7 @@
 Only the plain YAML types are accepted (mappings, sequences, strings, numbers, booleans, null). Any tag that
 would construct a Python object (``!!python/object``, ``!!python/name`` ...) or any other custom tag is
 refused with its location; duplicate keys are errors, never a silent last-wins. The result is a tree of
-:class:`Y` values that carry their line and column, so later checks can point at the exact spot.
+:class:`LocatedValue` values that carry their line and column, so later checks can point at the exact spot.
 """
 
 from __future__ import annotations
@@ -31,11 +31,11 @@ _SAFE_TAGS = {
 
 
 @dataclass
-class Y:
+class LocatedValue:
     """A YAML value with its location.
 
     Attributes:
-        value: ``dict[str, Y]`` for a mapping, ``list[Y]`` for a sequence, else the Python scalar.
+        value: ``dict[str, LocatedValue]`` for a mapping, ``list[LocatedValue]`` for a sequence, else the Python scalar.
         loc: Where the value starts.
         key_locs: For a mapping, where each key starts.
     """
@@ -99,8 +99,8 @@ def _loc(file: str, mark: yaml.Mark | None) -> Location:
     return Location(file, mark.line + 1, mark.column + 1)
 
 
-def load_text(text: str, file: str) -> Y:
-    """Parse YAML text into a located :class:`Y` tree.
+def load_text(text: str, file: str) -> LocatedValue:
+    """Parse YAML text into a located :class:`LocatedValue` tree.
 
     Args:
         text: The YAML document.
@@ -145,7 +145,7 @@ def load_text(text: str, file: str) -> Y:
         loader.dispose()
 
 
-def load_file(path: str, display_name: str | None = None) -> Y:
+def load_file(path: str, display_name: str | None = None) -> LocatedValue:
     """Read and parse a YAML file (see :func:`load_text`).
 
     Raises:
@@ -198,22 +198,22 @@ _MAX_DEPTH = 200
 
 
 def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError], count: list[int],
-             active: tuple[int, ...] = ()) -> Y:
+             active: tuple[int, ...] = ()) -> LocatedValue:
     loc = _loc(file, node.start_mark)
     count[0] += 1
     if count[0] > MAX_VALUES:
         raise _TooLarge(loc)
     if id(node) in active:
         errors.append(SpecError(loc, "this alias refers to a value that contains it (a recursive structure)"))
-        return Y(None, loc)
+        return LocatedValue(None, loc)
     if len(active) > _MAX_DEPTH:
         errors.append(SpecError(loc, f"values nested deeper than {_MAX_DEPTH} levels"))
-        return Y(None, loc)
+        return LocatedValue(None, loc)
     active = (*active, id(node))
     if node.tag == "tag:yaml.org,2002:timestamp":
         errors.append(SpecError(loc, f"'{node.value}' reads as a date, which tree files do not use",
                                 hint="quote it to make it a string"))
-        return Y(None, loc)
+        return LocatedValue(None, loc)
     if node.tag not in _SAFE_TAGS:
         errors.append(
             SpecError(
@@ -222,10 +222,10 @@ def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError
                 hint="remove the tag",
             )
         )
-        return Y(None, loc)
+        return LocatedValue(None, loc)
     if isinstance(node, yaml.MappingNode):
         loader.flatten_mapping(node)
-        out: dict[str, Y] = {}
+        out: dict[str, LocatedValue] = {}
         key_locs: dict[str, Location] = {}
         for key_node, value_node in node.value:
             key_loc = _loc(file, key_node.start_mark)
@@ -246,12 +246,12 @@ def _convert(node: yaml.Node, loader: _Loader, file: str, errors: list[SpecError
                 continue
             key_locs[key] = key_loc
             out[key] = _convert(value_node, loader, file, errors, count, active)
-        return Y(out, loc, key_locs)
+        return LocatedValue(out, loc, key_locs)
     if isinstance(node, yaml.SequenceNode):
-        return Y([_convert(item, loader, file, errors, count, active) for item in node.value], loc)
+        return LocatedValue([_convert(item, loader, file, errors, count, active) for item in node.value], loc)
     try:
         value = loader.construct_object(node)
     except yaml.YAMLError as exc:
         errors.append(SpecError(loc, f"invalid value: {exc}"))
         value = None
-    return Y(value, loc, style=getattr(node, "style", None))
+    return LocatedValue(value, loc, style=getattr(node, "style", None))

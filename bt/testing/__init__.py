@@ -33,21 +33,21 @@ from bt.errors import Location
 from bt.registry import Registry, default_registry, tag_of
 from bt.runner import Runner, RunResult
 from bt.spec import Const, Loader, Ref, Scenario
-from bt.yamlsrc import Y, load_text
+from bt.yamlsrc import LocatedValue, load_text
 
 __all__ = ["TreeHarness", "leaf_harness", "tree_harness"]
 
 TEST_FILE = "<test>"
 
 
-def _located(value: Any, loc: Location) -> Y:
-    if isinstance(value, Y):
+def _located(value: Any, loc: Location) -> LocatedValue:
+    if isinstance(value, LocatedValue):
         return value
     if isinstance(value, Mapping):
-        return Y({str(k): _located(v, loc) for k, v in value.items()}, loc, {str(k): loc for k in value})
+        return LocatedValue({str(k): _located(v, loc) for k, v in value.items()}, loc, {str(k): loc for k in value})
     if isinstance(value, (list, tuple)):
-        return Y([_located(v, loc) for v in value], loc)
-    return Y(value, loc)
+        return LocatedValue([_located(v, loc) for v in value], loc)
+    return LocatedValue(value, loc)
 
 
 def _registry_with(leaves: Iterable[type], registry: Registry | None) -> Registry:
@@ -96,8 +96,8 @@ class TreeHarness:
         self.agent = agent
         loc = Location(TEST_FILE, 1, 1)
         world_y = _located(dict(world) if world is not None else {"scene": "none", "tick_hz": tick_hz}, loc)
-        world_y.value.setdefault("max_sim_time", Y(1.0e9, loc))
-        agent_body: dict[str, Y] = {"tree": self._tree_y(tree)}
+        world_y.value.setdefault("max_sim_time", LocatedValue(1.0e9, loc))
+        agent_body: dict[str, LocatedValue] = {"tree": self._tree_y(tree)}
         if robot is not None:
             agent_body["robot"] = _located(dict(robot), loc)
         if blackboard:
@@ -119,14 +119,14 @@ class TreeHarness:
         self.ticked_at = 0.0  # sim time of the last tick
         self._result: RunResult | None = None
 
-    def _tree_y(self, tree: Any) -> Y:
+    def _tree_y(self, tree: Any) -> LocatedValue:
         self._scenario_path = os.path.abspath(TEST_FILE)
         if isinstance(tree, Mapping):
             return _located(dict(tree), Location(TEST_FILE, 1, 1))
         text = os.fspath(tree)
         if os.path.isfile(text):
             self._scenario_path = os.path.join(os.path.dirname(os.path.abspath(text)), TEST_FILE)
-            return Y(os.path.basename(text), Location(TEST_FILE, 1, 1))
+            return LocatedValue(os.path.basename(text), Location(TEST_FILE, 1, 1))
         return load_text(text, "<tree>")
 
     # -- driving ------------------------------------------------------------------------------------------
