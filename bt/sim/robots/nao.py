@@ -9,16 +9,16 @@ would cost solver time). Legs do not collide with the ground plane but do with o
 from __future__ import annotations
 
 import math
-import os
 from typing import ClassVar
 
 import numpy as np
 import pybullet as p
 
-from bt.sim.camera import Camera
-from bt.sim.options import OptionSpec
+from bt.sim.options import OptionSpec, resolve_options
 from bt.sim.robots import nao_urdf as dims
-from bt.sim.robots.base import Robot
+from bt.sim.robots.config import CameraConfig, RobotConfig
+from bt.sim.robots.nao_urdf import ASSET_PATH
+from bt.sim.robots.urdf_robot import UrdfRobot
 
 ARM_JOINT_SUFFIXES = ("ShoulderPitch", "ShoulderRoll", "ElbowYaw", "ElbowRoll", "WristYaw")
 LEG_JOINT_SUFFIXES = ("HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
@@ -31,6 +31,8 @@ MIN_HEIGHT, MAX_HEIGHT = (
     0.212,
     dims.HIP_OFFSET_Z + dims.THIGH_LENGTH + dims.TIBIA_LENGTH + dims.FOOT_HEIGHT - 1e-4,
 )
+#: The head cameras' lens: vertical field of view (deg), near and far planes (m).
+CAMERA_FOV_DEG, CAMERA_NEAR, CAMERA_FAR = 47.64, 0.03, 4.0
 ARMS_DOWN = {
     "ShoulderPitch": 1.45,
     "ShoulderRoll": 0.12,
@@ -67,14 +69,16 @@ def leg_angles(torso_height: float) -> tuple[float, float, float]:
     return 0.0, knee, float(ankle)
 
 
-class Nao(Robot):
-    """The NAO-like humanoid (``bt/sim/assets/nao_like.urdf``).
+class Nao(UrdfRobot):
+    """The NAO-like humanoid (``bt/sim/assets/nao_like.urdf``): a URDF robot configuration (its cameras)
+    plus its own code, the posed legs, the two arms and the base motion.
 
     Cameras: ``top`` and ``bottom`` (RGB-D, on the CameraTop/CameraBottom frames of the head).
     """
 
     MODEL: ClassVar[str] = "nao"
     FIXED_BASE: ClassVar[bool] = False
+    COUPLE_MIMIC_JOINTS: ClassVar[bool] = False
     KINEMATIC_JOINTS: ClassVar[frozenset[str]] = frozenset(LEG_JOINTS)
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "posture": OptionSpec(str, "stand", "initial posture", ("stand", "crouch")),
@@ -131,7 +135,16 @@ class Nao(Robot):
         self._posture_motion: tuple[float, float, float, float] | None = None  # start h, end h, t, duration
         self._walk_phase = 0.0
         self._swing_weight = 0.0
-        super().__init__(world, name, base, options)
+        size = tuple(int(v) for v in resolve_options(self.OPTIONS, options, f"robot model {self.MODEL!r}")["camera_size"])
+        config = RobotConfig(
+            urdf=ASSET_PATH,
+            cameras=tuple(
+                CameraConfig(camera_name, size, fov=CAMERA_FOV_DEG, near=CAMERA_NEAR, far=CAMERA_FAR, link=link)
+                for camera_name, link in (("top", "CameraTop"), ("bottom", "CameraBottom"))
+            ),
+            fixed_base=False,
+        )
+        super().__init__(world, name, base, options, config)
         if self.options["arm_effort"] <= 0 or self.options["stride"] <= 0:
             raise ValueError(f"robot {name!r}: arm_effort and stride must be > 0")
         if self.options["swing_amplitude"] < 0:
@@ -182,20 +195,6 @@ class Nao(Robot):
         self._leg_zero_velocities = [[0.0] for _ in self._leg_order]
         self._leg_reset_velocities = self._leg_zero_velocities
         self._attach_base_constraint()
-        width, height = (int(v) for v in self.options["camera_size"])
-        for camera_name, link in (("top", "CameraTop"), ("bottom", "CameraBottom")):
-            self._cameras[camera_name] = Camera(
-                world,
-                width=width,
-                height=height,
-                vertical_fov_deg=47.64,
-                near=0.03,
-                far=4.0,
-                mount=(self.body_id, self.link_index(link), np.eye(4)),
-            )
-
-    def urdf_path(self) -> str:
-        return os.path.join(os.path.dirname(os.path.dirname(__file__)), "assets", "nao_like.urdf")
 
     def _base_height(self) -> float:
         return self._height
