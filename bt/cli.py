@@ -20,7 +20,7 @@ from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
 from bt.catalog import all_controls
-from bt.errors import SpecErrors
+from bt.errors import SceneError, SpecErrors
 from bt.registry import PluginError, Registry, default_registry
 from bt.runner import EXIT_FAILED, EXIT_INVALID, Runner, RunResult
 from bt.spec import AgentSpec, Loader, Scenario, tree_scenario
@@ -835,6 +835,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(error.format(), file=sys.stderr)
         return EXIT_INVALID
     except PluginError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    except SceneError as exc:  # an option value the scene refuses once built: bad input, not a crash
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     except KeyboardInterrupt:

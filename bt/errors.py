@@ -66,6 +66,15 @@ class SpecErrors(Exception):
         super().__init__("\n".join(e.format() for e in self.errors))
 
 
+class SceneError(ValueError):
+    """A scene cannot be built as its options ask, known only once it is built (e.g. an object that settles
+    in no pose the hand can grasp); ``option`` names the scene option at fault."""
+
+    def __init__(self, option: str, message: str) -> None:
+        self.option = option
+        super().__init__(f"world.options.{option}: {message}")
+
+
 def closest(name: str, candidates: Iterable[str], n: int = 3) -> list[str]:
     """The valid names closest to a misspelled one (case-insensitive), best first."""
     pool = sorted(set(candidates))

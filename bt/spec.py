@@ -408,6 +408,10 @@ class Loader:
                     suggestion(str(value), map(str, option.choices)),
                 )
                 continue
+            problem = option.check(value) if getattr(option, "check", None) is not None else None
+            if problem is not None:
+                self._err(value_y.loc, f"{what}.{key}: {problem[0]}", path, problem[1])
+                continue
             values[key] = value
         return values
 

@@ -476,3 +476,137 @@ class MovingSphere:
         p.resetBasePositionAndOrientation(
             self.body_id, self.position_at(time).tolist(), [0, 0, 0, 1], physicsClientId=self.world.client
         )
+
+
+# --------------------------------------------------------------------------- pybullet_data objects
+#: Named objects of pybullet_data: (URDF path relative to pybullet_data, global scale). The mug (8.4 cm
+#: across upright at scale 1) is scaled to 0.85 to fit the Franka hand's 8 cm opening in every resting
+#: pose; the others fit as they are.
+NAMED_OBJECTS: dict[str, tuple[str, float]] = {
+    "mug": ("objects/mug.urdf", 0.85),
+    "duck": ("duck_vhacd.urdf", 1.0),
+    "cube": ("cube_small.urdf", 1.0),
+    "teddy": ("teddy_vhacd.urdf", 1.0),
+    "lego": ("lego/lego.urdf", 1.0),
+    "jenga": ("jenga/jenga.urdf", 1.0),
+}
+
+
+def resolve_urdf_path(path: str) -> str:
+    """An absolute path for ``path``: kept when absolute, else relative to pybullet_data."""
+    return path if os.path.isabs(path) else os.path.join(pybullet_data.getDataPath(), path)
+
+
+class _SupportProbe:
+    """Exact extents of a body from its collision geometry, by signed distances to a far probe plane.
+
+    A rotated body's AABB in pybullet is loose for compounds (their children's boxes turned), so extents
+    come from the support function instead: with a thin static box whose face is the plane ``u . x = R``
+    (centre ``c``, unit ``u``), the closest-point distance ``d`` gives ``h(u) = max u . (x - c) = R - d``
+    over the body's collision shapes (GJK on each convex child: exact up to the shapes' margins).
+    """
+
+    REACH = 1.0  # m, farther than any object of the scene extends from its centre
+
+    def __init__(self, world: World, body: int) -> None:
+        self.world, self.body = world, body
+        self.centre = np.array(p.getBasePositionAndOrientation(body, physicsClientId=world.client)[0])
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.005, 2.0, 2.0], physicsClientId=world.client)
+        self.probe = p.createMultiBody(0.0, shape, -1, [0.0, 0.0, -10.0], physicsClientId=world.client)
+
+    def support(self, direction: np.ndarray) -> float:
+        """``h(u)`` (m): how far the body reaches from its base position along the unit ``direction``."""
+        client, reach = self.world.client, self.REACH
+        u = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+        from scipy.spatial.transform import Rotation
+
+        rotation, _ = Rotation.align_vectors([u], [[1.0, 0.0, 0.0]])
+        p.resetBasePositionAndOrientation(
+            self.probe,
+            (self.centre + (reach + 0.005) * u).tolist(),
+            rotation.as_quat().tolist(),
+            physicsClientId=client,
+        )
+        points = p.getClosestPoints(self.body, self.probe, 2.0 * reach, physicsClientId=client)
+        if not points:
+            raise ValueError("object extends farther than 1 m from its centre")
+        return reach - min(float(point[8]) for point in points)
+
+    def remove(self) -> None:
+        p.removeBody(self.probe, physicsClientId=self.world.client)
+
+
+def horizontal_width(world: World, body: int, step_deg: float = 5.0) -> float:
+    """Narrowest horizontal width (m) of a body in its current pose: ``min over u of h(u) + h(-u)`` for
+    horizontal directions ``u`` every ``step_deg`` (the caliper width of its top view, to within the step)."""
+    probe = _SupportProbe(world, body)
+    try:
+        widths = []
+        for angle in np.radians(np.arange(0.0, 180.0, step_deg)):
+            u = np.array([np.cos(angle), np.sin(angle), 0.0])
+            widths.append(probe.support(u) + probe.support(-u))
+        return float(min(widths))
+    finally:
+        probe.remove()
+
+
+def lowest_point(world: World, body: int) -> float:
+    """World height (m) of the body's lowest collision point."""
+    probe = _SupportProbe(world, body)
+    try:
+        return float(probe.centre[2] - probe.support(np.array([0.0, 0.0, -1.0])))
+    finally:
+        probe.remove()
+
+
+def drop_and_settle(
+    world: World,
+    body: int,
+    position_xy: tuple[float, float],
+    support_height: float,
+    orientation: np.ndarray,
+    *,
+    gap: float = 0.005,
+    max_time: float = 3.0,
+) -> bool:
+    """Drop ``body`` in ``orientation`` with its lowest point ``gap`` above ``support_height`` at
+    ``position_xy`` and step the physics alone until it rests (speed < 5 mm/s and < 0.05 rad/s for 0.1 s)
+    or ``max_time`` (s) passes; True when it came to rest. The world's clock is not advanced (the scene
+    is still being built); every other body must be static while this runs."""
+    client = world.client
+    p.resetBasePositionAndOrientation(
+        body, [position_xy[0], position_xy[1], 1.0], list(orientation), physicsClientId=client
+    )
+    low = lowest_point(world, body)
+    p.resetBasePositionAndOrientation(
+        body,
+        [position_xy[0], position_xy[1], 1.0 - low + support_height + gap],
+        list(orientation),
+        physicsClientId=client,
+    )
+    p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=client)
+    still_steps, needed = 0, max(1, int(0.1 * world.physics_hz))
+    for _ in range(int(max_time * world.physics_hz)):
+        p.stepSimulation(physicsClientId=client)
+        linear, angular = p.getBaseVelocity(body, physicsClientId=client)
+        still = np.linalg.norm(linear) < 0.005 and np.linalg.norm(angular) < 0.05
+        still_steps = still_steps + 1 if still else 0
+        if still_steps >= needed:
+            return True
+    return False
+
+
+def add_urdf_object(world: World, path: str, name: str, *, scale: float = 1.0) -> int:
+    """Load a free single-body URDF (absolute, or relative to pybullet_data), registered under ``name``."""
+    full = resolve_urdf_path(path)
+    if not os.path.isfile(full):
+        raise ValueError(f"object URDF {path!r} not found (looked at {full})")
+    try:
+        body = p.loadURDF(full, [0.0, 0.0, 1.0], globalScaling=scale, physicsClientId=world.client)
+    except p.error as exc:
+        raise ValueError(f"object URDF {path!r} cannot be loaded: {exc}") from None
+    p.changeDynamics(
+        body, -1, lateralFriction=0.9, rollingFriction=1e-3, spinningFriction=1e-3, physicsClientId=world.client
+    )
+    world.add_body(name, body)
+    return body

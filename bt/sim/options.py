@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,12 +17,15 @@ class OptionSpec:
         default: Value used when the scenario file does not set the option.
         doc: One-line description with units.
         choices: Allowed values, or None for any value of ``type``.
+        check: Further validation of a value of the right type: returns None when the value is good, else
+            ``(message, hint)`` (the hint names the closest valid values, or is empty).
     """
 
     type: type | tuple
     default: Any
     doc: str
     choices: tuple | None = None
+    check: Callable[[Any], tuple[str, str] | None] | None = None
 
 
 def resolve_options(declared: dict[str, OptionSpec], given: dict | None, owner: str) -> dict[str, Any]:
@@ -57,5 +61,9 @@ def resolve_options(declared: dict[str, OptionSpec], given: dict | None, owner: 
                 raise ValueError(f"{owner}: option {key!r} must be a list of numbers, got {value!r}") from exc
         if spec.choices is not None and value not in spec.choices:
             raise ValueError(f"{owner}: option {key!r} must be one of {spec.choices}, got {value!r}")
+        problem = spec.check(value) if spec.check is not None else None
+        if problem is not None:
+            message, hint = problem
+            raise ValueError(f"{owner}: option {key!r}: {message}" + (f" ({hint})" if hint else ""))
         resolved[key] = value
     return resolved

@@ -39,7 +39,7 @@ def _estimate(position, velocity=(0.0, 0.0, 0.0), radius=0.06) -> dict:
 def test_danger_near_sees_a_sphere_at_the_elbow_and_a_fast_one_coming(run_tree):
     elbow = _model().frame_transform_to_world(HOME, "panda_link4")[:3, 3]
     tree = {"DangerNear": {"spheres": "{spheres}", "hold_s": 0.0}}
-    options = {"spheres": False}
+    options = {"sphere_count": 0}
     near = run_tree(tree, options=options, blackboard={"spheres": _estimate(elbow + [0.0, 0.15, 0.0])})
     assert near.roots == {"arm": "SUCCESS"}
     far = elbow + [0.0, 1.0, 0.0]
@@ -63,7 +63,7 @@ def test_evade_clears_a_sphere_next_to_the_elbow_and_keeps_the_hand_near(run_tre
     tree = {"Evade": {"spheres": "{spheres}", "margin": 0.06, "clear_s": 0.3}}
     result = run_tree(
         tree,
-        options={"spheres": False},
+        options={"sphere_count": 0},
         blackboard={"spheres": _estimate(sphere)},
         max_sim_time=5.0,
         on_tick=record,
@@ -118,7 +118,7 @@ def test_plan_and_navigate_reach_the_tray_pose_without_touching_the_cell(run_tre
             ],
         }
     }
-    result = run_tree(tree, options={"spheres": False}, max_sim_time=15.0, on_tick=record)
+    result = run_tree(tree, options={"sphere_count": 0}, max_sim_time=15.0, on_tick=record)
     assert result.roots == {"arm": "SUCCESS"}
     assert contacts == []
     path = py_trees.blackboard.Blackboard.storage["/arm/path"]
@@ -154,7 +154,7 @@ def test_grasp_lifts_the_banana_and_retract_carries_it_up(run_tree):
         record(runner)
         banana_line[:] = [_banana_centre_line_in_hand(runner)]
 
-    result = run_tree(tree, seed=3, options={"spheres": False}, max_sim_time=15.0, on_tick=record_and_measure)
+    result = run_tree(tree, seed=3, options={"sphere_count": 0}, max_sim_time=15.0, on_tick=record_and_measure)
     assert result.roots == {"arm": "SUCCESS"}
     assert heights[-1] - heights[0] > 0.12  # from the table (0.12 m) to about 0.3 m
     assert 0.02 < widths[-1] < 0.05  # the fingers rest on the banana (3.6 cm thick)
@@ -184,7 +184,7 @@ def test_grasp_that_closes_on_nothing_fails_and_leaves_no_held_object(run_tree):
 
     tree = {"Grasp": {"colour": [20, 35, 120, 80], "perceive_s": 0.2, "held_object": "{held_object}"}}
     result = run_tree(
-        tree, seed=3, options={"spheres": False}, max_sim_time=15.0, on_tick=take_the_banana_away
+        tree, seed=3, options={"sphere_count": 0}, max_sim_time=15.0, on_tick=take_the_banana_away
     )
     assert widths  # the fingers were commanded closed and the banana taken away
     assert result.roots == {"arm": "FAILURE"}
@@ -236,7 +236,7 @@ def test_danger_near_sees_a_sphere_at_the_far_end_of_a_held_banana(run_tree):
     def run(held_object, on_setup=close):
         return run_tree(
             tree,
-            options={"spheres": False},
+            options={"sphere_count": 0},
             blackboard={"spheres": _estimate(sphere, radius=0.06), "held_object": held_object},
             max_sim_time=0.1,
             on_setup=on_setup,

@@ -42,7 +42,7 @@ def _linking_number(loop_a: np.ndarray, loop_b: np.ndarray) -> float:
 
 
 def test_banana_comes_to_rest_within_two_seconds():
-    with World(scene="pick_and_place", seed=5, options={"spheres": False}) as world:
+    with World(scene="pick_and_place", seed=5, options={"sphere_count": 0}) as world:
         world.ready()
         assert p.getDynamicsInfo(world.body("banana"), -1, physicsClientId=world.client)[0] == BANANA_MASS
         world.step(int(2.0 * world.physics_hz))

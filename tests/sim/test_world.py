@@ -85,7 +85,7 @@ def test_sim_time_comes_from_the_step_counter():
 
 
 def test_contacts_and_bodies_by_name():
-    with World(scene="pick_and_place", seed=0, options={"spheres": False}) as world:
+    with World(scene="pick_and_place", seed=0, options={"sphere_count": 0}) as world:
         world.step(120)
         contacts = world.contacts("banana", "table")
         assert contacts and all(c.normal_force >= 0 for c in contacts)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import pybullet as p
@@ -22,12 +22,55 @@ REFERENCE_HOOK_LEFT_ARM = {
 }
 
 
+_DEFAULT_BASKET = objects.BasketGeometry()
+
+
+def _numbers(value: Any) -> bool:
+    return isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+
+
+def _check_basket_size(value: Any) -> tuple[str, str] | None:
+    # The floor and end walls are raised 4 cm and the handle's legs stand 9 mm inside the end walls.
+    if not _numbers(value) or len(value) != 3:
+        return f"must be [length, width, height] (m), got {value!r}", ""
+    length, width, height = value
+    if not (0.10 <= length <= 0.60 and 0.06 <= width <= 0.40 and 0.08 <= height <= 0.40):
+        return f"length 0.10-0.60, width 0.06-0.40, height 0.08-0.40 m, got {value!r}", ""
+    return None
+
+
+def _check_handle_rise(value: Any) -> tuple[str, str] | None:
+    if not (0.03 <= value <= 0.30):
+        return f"must be 0.03-0.30 m (the arch above the rim), got {value}", ""
+    return None
+
+
+def _check_basket_mass(value: Any) -> tuple[str, str] | None:
+    if not (0.01 <= value <= 5.0):
+        return f"must be 0.01-5 kg, got {value}", ""
+    return None
+
+
+def _check_push(value: Any) -> tuple[str, str] | None:
+    if not _numbers(value) or len(value) not in (0, 4):
+        return f"must be [] (none) or [t, fx, fy, fz] (s, N s), got {value!r}", ""
+    if value and value[0] < 0:
+        return f"the push's time must be >= 0 s, got {value[0]}", ""
+    return None
+
+
 class BasketCarryScene(Scene):
     """Two humanoids carry a basket by its handle.
 
     The robots start at observing poses (0.7 m from the basket, 40° off the handle axis to opposite
     sides, facing it) computed from the nominal basket pose, so their initial placement reveals nothing of the per-seed
     perturbation. ``reference_grasp_poses()`` gives the prototype's carrying poses for tests only.
+
+    ``basket_size``, ``handle_rise``, ``basket_mass`` and ``push`` vary the basket for evaluation; they live
+    in the scene only (leaves learn the basket from their cameras). The push is one impulse ``J`` (N s) at
+    sim time ``t``, applied as the force ``J / dt`` at the basket's centre of mass during exactly one
+    physics step (the first that ends at or after ``t``): the contact solver sees it in the same step, as
+    it would a blow, so hooks and ground can resist it; a free basket's velocity changes by ``J / m``.
     """
 
     NAME: ClassVar[str] = "basket_carry"
@@ -37,6 +80,22 @@ class BasketCarryScene(Scene):
         "position_noise": OptionSpec(float, 0.03, "per-seed basket offset, uniform +- (m)"),
         "yaw_noise_deg": OptionSpec(float, 15.0, "per-seed basket rotation, uniform +- (deg)"),
         "depth_noise_std": OptionSpec(float, 0.001, "depth noise sigma of robot cameras (m)"),
+        "basket_size": OptionSpec(
+            list,
+            [_DEFAULT_BASKET.length, _DEFAULT_BASKET.width, _DEFAULT_BASKET.height],
+            "basket [length (handle axis), width, height of the rim] (m)",
+            check=_check_basket_size,
+        ),
+        "handle_rise": OptionSpec(
+            float, _DEFAULT_BASKET.handle_rise, "height of the handle's arch above the rim (m)", check=_check_handle_rise
+        ),
+        "basket_mass": OptionSpec(float, _DEFAULT_BASKET.mass, "basket mass (kg)", check=_check_basket_mass),
+        "push": OptionSpec(
+            list,
+            [],
+            "one impulse [t, fx, fy, fz] (s, N s) on the basket's centre of mass at sim time t ([]: none)",
+            check=_check_push,
+        ),
         "observe_angle_deg": OptionSpec(
             float, 40.0, "default robots' bearing from the handle axis, to opposite sides (deg)"
         ),
@@ -84,7 +143,19 @@ class BasketCarryScene(Scene):
         self.nominal_yaw = float(np.radians(options["basket_yaw_deg"]))
         offset = world.rng.uniform(-options["position_noise"], options["position_noise"], 2)
         turn = np.radians(world.rng.uniform(-options["yaw_noise_deg"], options["yaw_noise_deg"]))
-        self.basket = objects.add_basket(world, tuple(self.nominal_xy + offset), self.nominal_yaw + turn)
+        length, width, height = options["basket_size"]
+        geometry = objects.BasketGeometry(
+            length=length,
+            width=width,
+            height=height,
+            mass=options["basket_mass"],
+            handle_rise=options["handle_rise"],
+            # the handle's legs keep their distance from the end walls
+            handle_half_span=_DEFAULT_BASKET.handle_half_span + (length - _DEFAULT_BASKET.length) / 2.0,
+        )
+        self.basket = objects.add_basket(world, tuple(self.nominal_xy + offset), self.nominal_yaw + turn, geometry)
+        self._push = list(options["push"])
+        self._push_pending = bool(self._push)
         self._lifted = False
         self._max_lift = 0.0
         self._max_carried = 0.0
@@ -151,6 +222,19 @@ class BasketCarryScene(Scene):
         self._support_by_arms = [0.0] * len(self._robots)
         self._start = self._basket_position()
         self._rest_height = float(self._start[2])
+
+    def pre_step(self) -> None:
+        if not self._push_pending:
+            return
+        step_end = (self.world.step_count + 1) / self.world.physics_hz
+        if step_end + 1e-9 < self._push[0]:
+            return
+        self._push_pending = False
+        force = np.array(self._push[1:]) / self.world.dt  # F = J / dt over this one step (N)
+        centre = p.getBasePositionAndOrientation(self.basket.body_id, physicsClientId=self.world.client)[0]
+        p.applyExternalForce(
+            self.basket.body_id, -1, force.tolist(), list(centre), p.WORLD_FRAME, physicsClientId=self.world.client
+        )
 
     def _basket_position(self) -> np.ndarray:
         return self.basket.transform_basket_to_world()[:3, 3]

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, ClassVar
+import os
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 import pybullet as p
 
+from bt.errors import SceneError, suggestion
 from bt.sim import objects
 from bt.sim.camera import scene_camera
 from bt.sim.options import OptionSpec
@@ -16,9 +18,52 @@ from bt.sim.scenes.base import Scene
 if TYPE_CHECKING:
     from bt.sim.robots.base import Robot
 
+#: Widest opening (m) of the Franka hand: an object fits when some horizontal width of it is no wider.
+HAND_OPENING = 0.08
+OBJECT_NAMES = ("banana", *objects.NAMED_OBJECTS)
+SPHERE_COLOURS = {
+    "sphere_red": (0.9, 0.1, 0.1, 1.0),
+    "sphere_blue": (0.1, 0.3, 0.95, 1.0),
+    "sphere_green": (0.1, 0.8, 0.2, 1.0),
+    "sphere_magenta": (0.85, 0.2, 0.85, 1.0),
+}
+
+
+def _check_object(value: Any) -> tuple[str, str] | None:
+    if not isinstance(value, str):
+        return f"must be a name or 'urdf:PATH', got {value!r}", ""
+    if value.startswith("urdf:"):
+        path = value[len("urdf:") :]
+        if not path:
+            return "'urdf:' needs a path (relative to pybullet_data or absolute)", ""
+        if not os.path.isfile(objects.resolve_urdf_path(path)):
+            return f"no URDF file at {path!r} (looked at {objects.resolve_urdf_path(path)})", ""
+        return None
+    if value not in OBJECT_NAMES:
+        return f"unknown object '{value}'", suggestion(value, [*OBJECT_NAMES, "urdf:PATH"])
+    return None
+
+
+def _check_sphere_count(value: Any) -> tuple[str, str] | None:
+    if not (0 <= value <= len(SPHERE_COLOURS)):
+        return f"must be 0 to {len(SPHERE_COLOURS)}, got {value}", ""
+    return None
+
+
+def _check_speed_range(value: Any) -> tuple[str, str] | None:
+    if (
+        not isinstance(value, list)
+        or len(value) != 2
+        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        or not (0 < value[0] <= value[1])
+    ):
+        return f"must be [min, max] with 0 < min <= max (m/s), got {value!r}", ""
+    return None
+
 
 class PickAndPlaceScene(Scene):
-    """A Panda moves the banana from a table into a tray while two spheres fly through.
+    """A Panda moves the banana (or the ``object`` option's object) from a table into a tray while
+    ``sphere_count`` spheres (default two) fly through.
 
     Layout (world frame; the arm's default base is the origin, facing +x): table top 0.10 m high at
     (0.55, -0.30), tray at (0.45, 0.40), spheres inside x 0.25–0.95, z 0.2–0.6 m. ``sphere_red``
@@ -30,11 +75,20 @@ class PickAndPlaceScene(Scene):
     NAME: ClassVar[str] = "pick_and_place"
     OPTIONS: ClassVar[dict[str, OptionSpec]] = {
         "depth_noise_std": OptionSpec(float, 0.001, "depth noise sigma of the scene cameras (m)"),
-        "spheres": OptionSpec(bool, True, "add the two moving spheres"),
+        "object": OptionSpec(
+            str,
+            "banana",
+            "what to move: " + ", ".join(OBJECT_NAMES) + ", or urdf:PATH (relative to pybullet_data or absolute); "
+            "placed in a seeded stable pose; refused unless some horizontal width is <= 0.08 m",
+            check=_check_object,
+        ),
+        "sphere_count": OptionSpec(int, 2, "number of moving spheres (0-4)", check=_check_sphere_count),
         "crossing_probability": OptionSpec(
             float, 0.9, "chance per seed that the red sphere crosses the route (the blue one: half that)"
         ),
-        "speed_range": OptionSpec(list, [0.3, 0.8], "sphere speed range [min, max] (m/s)"),
+        "speed_range": OptionSpec(
+            list, [0.3, 0.8], "sphere speed range [min, max] (m/s)", check=_check_speed_range
+        ),
         "camera_size": OptionSpec(list, [320, 240], "scene camera image size [width, height] (px)"),
         "camera_stand_in": OptionSpec(
             bool,
@@ -50,24 +104,18 @@ class PickAndPlaceScene(Scene):
     def build(self) -> None:
         world, rng, options = self.world, self.world.rng, self.options
         low, high = options["speed_range"]
-        if not (0 < low <= high):
-            raise ValueError(
-                f"scene 'pick_and_place': speed_range must be 0 < min <= max, got {options['speed_range']}"
-            )
         objects.add_plane(world)
         objects.add_table(world, self.TABLE_XY, (0.30, 0.30), self.TABLE_HEIGHT)
         self.tray = objects.add_tray(world, self.TRAY_XY)
-        banana_xy = np.array(self.TABLE_XY) + rng.uniform(-0.03, 0.03, 2)
-        banana_yaw = float(rng.uniform(-np.pi, np.pi))
-        self.banana_start = np.array([*banana_xy, self.TABLE_HEIGHT + objects.BANANA_RADIUS + 0.002])
-        objects.add_banana(world, tuple(self.banana_start), banana_yaw)
+        self.object_name = self._add_object(options["object"])
         self.route = np.array(
             [[*self.TABLE_XY, 0.30], [*self.TRAY_XY, 0.30]]
         )  # nominal carry route at travel height (m)
         eye = np.array(CAMERA_VIEWS["scene"][0])
         hide_point = np.array([0.55, 0.85, 0.35])
         self.spheres: list[objects.MovingSphere] = []
-        if options["spheres"]:
+        count = options["sphere_count"]
+        if count:
             radius_red = float(rng.uniform(0.06, 0.08))
             radius_blue = float(rng.uniform(0.05, radius_red - 0.008))
             self.red_crosses = bool(rng.uniform() < options["crossing_probability"])
@@ -91,20 +139,22 @@ class PickAndPlaceScene(Scene):
                 world,
                 "sphere_red",
                 radius_red,
-                (0.9, 0.1, 0.1, 1.0),
+                SPHERE_COLOURS["sphere_red"],
                 np.array(red_points),
                 rng.uniform(low, high, 6),
             )
-            blue = objects.MovingSphere(
+            blue = None if count < 2 else objects.MovingSphere(
                 world,
                 "sphere_blue",
                 radius_blue,
-                (0.1, 0.3, 0.95, 1.0),
+                SPHERE_COLOURS["sphere_blue"],
                 np.array(blue_points),
                 rng.uniform(low, high, 5),
             )
-            self.spheres = [red, blue]
+            self.spheres = [red, blue][:count]
             self.hide_point = hide_point
+            for name in list(SPHERE_COLOURS)[2:count]:
+                self.spheres.append(self._extra_sphere(name, low, high))
         # The wall stands between the scene camera and the hide point, 20 % of the way to the camera.
         direction = eye - hide_point
         wall_xy = hide_point[:2] + 0.20 * direction[:2]
@@ -130,6 +180,71 @@ class PickAndPlaceScene(Scene):
         self._estimate_count = 0
         for sphere in self.spheres:
             sphere.move_to_time(0.0)
+
+    def _add_object(self, choice: str) -> str:
+        """Place the chosen object on the table; returns its body name (``banana``, the object's name, or
+        ``object`` for a URDF path)."""
+        world, rng = self.world, self.world.rng
+        if choice == "banana":  # the seeded pose the scene always had: a yaw on the table (a stable pose)
+            banana_xy = np.array(self.TABLE_XY) + rng.uniform(-0.03, 0.03, 2)
+            banana_yaw = float(rng.uniform(-np.pi, np.pi))
+            self.banana_start = np.array([*banana_xy, self.TABLE_HEIGHT + objects.BANANA_RADIUS + 0.002])
+            objects.add_banana(world, tuple(self.banana_start), banana_yaw)
+            return "banana"
+        if choice.startswith("urdf:"):
+            name, path, scale = "object", choice[len("urdf:") :], 1.0
+        else:
+            name, (path, scale) = choice, objects.NAMED_OBJECTS[choice]
+        try:
+            body = objects.add_urdf_object(world, path, name, scale=scale)
+        except ValueError as exc:  # a file that is there but is no loadable URDF
+            raise SceneError("object", str(exc)) from None
+        # A seeded stable pose: dropped from a uniformly random orientation (a normalised Gaussian
+        # quaternion) just above the table, then settled by the physics. A pose the hand cannot grasp
+        # (every horizontal width over its opening) is dropped again, up to 8 times in all.
+        widths = []
+        for _attempt in range(8):
+            xy = np.array(self.TABLE_XY) + rng.uniform(-0.03, 0.03, 2)
+            quaternion = rng.normal(size=4)
+            quaternion /= np.linalg.norm(quaternion)
+            rested = objects.drop_and_settle(world, body, tuple(xy), self.TABLE_HEIGHT, quaternion)
+            if not (rested and self._on_table(body)):
+                continue
+            widths.append(objects.horizontal_width(world, body))
+            if widths[-1] <= HAND_OPENING:
+                break
+        else:
+            if not widths:
+                raise SceneError("object", f"{choice!r} does not come to rest on the table")
+            raise SceneError(
+                "object",
+                f"{choice!r} does not fit the Franka hand: its narrowest "
+                f"horizontal width is {min(widths):.3f} m in each of the {len(widths)} resting poses tried, "
+                f"the hand opens {HAND_OPENING:.2f} m"
+            )
+        self.banana_start = np.array(p.getBasePositionAndOrientation(body, physicsClientId=world.client)[0])
+        return name
+
+    def _on_table(self, body: int) -> bool:
+        client = self.world.client
+        centre = np.array(p.getBasePositionAndOrientation(body, physicsClientId=client)[0])
+        inside = bool(np.all(np.abs(centre[:2] - np.array(self.TABLE_XY)) <= 0.14))
+        touching = bool(p.getContactPoints(body, self.world.body("table"), physicsClientId=client))
+        return inside and touching and abs(objects.lowest_point(self.world, body) - self.TABLE_HEIGHT) < 0.005
+
+    def _extra_sphere(self, name: str, low: float, high: float) -> objects.MovingSphere:
+        """A third or fourth sphere on a seeded loop that crosses the route once per lap."""
+        rng = self.world.rng
+        radius = float(rng.uniform(0.05, 0.07))
+        points = [
+            [rng.uniform(0.75, 0.95), rng.uniform(-0.4, 0.6), rng.uniform(0.25, 0.5)],
+            [rng.uniform(0.3, 0.45), rng.uniform(-0.2, 0.35), rng.uniform(0.22, 0.4)],
+            [rng.uniform(0.7, 0.95), rng.uniform(-0.4, 0.6), rng.uniform(0.25, 0.55)],
+            [rng.uniform(0.62, 0.9), rng.uniform(-0.4, 0.8), rng.uniform(0.25, 0.55)],
+        ]
+        return objects.MovingSphere(
+            self.world, name, radius, SPHERE_COLOURS[name], np.array(points), rng.uniform(low, high, 4)
+        )
 
     def default_base(self, agent: str, index: int, model: str) -> list[float]:
         return [0.0, 1.5 * index, 0.0, 0.0]
@@ -198,17 +313,18 @@ class PickAndPlaceScene(Scene):
         self._estimate_count += 1
 
     def banana_position(self) -> np.ndarray:
-        """Ground-truth banana centre of mass (m) (criteria and tests)."""
-        return self.world.ground_truth_pose("banana")[0]
+        """Ground-truth centre of mass (m) of the object to move (criteria and tests)."""
+        return self.world.ground_truth_pose(self.object_name)[0]
 
     def criteria(self) -> dict[str, float | int | bool | str]:
         position = self.banana_position()
-        linear, angular = self.world.ground_truth_velocity("banana")
+        linear, angular = self.world.ground_truth_velocity(self.object_name)
         resting = bool(np.linalg.norm(linear) < 0.02 and np.linalg.norm(angular) < 0.2)
+        name = self.object_name
         return {
-            "banana_in_tray": self.tray.contains(position),
-            "banana_resting": resting,
-            "banana_height_m": round(float(position[2]), 4),
+            f"{name}_in_tray": self.tray.contains(position),
+            f"{name}_resting": resting,
+            f"{name}_height_m": round(float(position[2]), 4),
             "arm_sphere_contact_events": self._contact_events,
             "arm_sphere_contact_steps": self._contact_steps,
             "min_arm_sphere_distance_m": round(self._min_distance, 4)
@@ -227,7 +343,7 @@ class PickAndPlaceScene(Scene):
 
     def failed_criteria(self) -> list[str]:
         c = self.criteria()
-        failed = [name for name in ("banana_in_tray", "banana_resting") if not c[name]]
+        failed = [name for name in (f"{self.object_name}_in_tray", f"{self.object_name}_resting") if not c[name]]
         if c["arm_sphere_contact_events"]:
             failed.append("arm_sphere_contact_events")
         return failed
