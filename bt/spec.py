@@ -726,6 +726,8 @@ class Loader:
             spec.params["mode"] = SyncMode(spec.params["mode"])
         if control.tag == "Sync" and isinstance(spec.params.get("barrier"), str) and not spec.params["barrier"].strip():
             self._err(key_locs.get("barrier", loc), "the barrier name is empty", path)
+        if control.tag == "Sync" and isinstance(spec.params.get("parties"), str) and spec.params["parties"] != "auto":
+            self._err(key_locs.get("parties", loc), "'parties' is 'auto' or a list of agent names", path)
         self._check_btcpp_control(spec, key_locs, loc)
         return spec
 

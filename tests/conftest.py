@@ -6,9 +6,14 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from bt.registry import default_registry
 from bt.spec import Loader, Scenario
+
+# Property tests draw the same examples on every run: a CI verdict must not depend on the draw.
+settings.register_profile("deterministic", derandomize=True)
+settings.load_profile("deterministic")
 
 
 @pytest.fixture

@@ -326,6 +326,16 @@ def test_a_sync_that_an_ancestor_would_retick_is_refused(write, registry, parent
     assert any(message in t and "re-arm" in t for t in texts), texts
 
 
+@pytest.mark.parametrize("parties", ["0", "':'", "left"])
+def test_sync_parties_other_than_auto_or_a_list_are_refused_in_a_lone_tree(write, registry, parties):
+    """The scenario-wide barrier analysis never sees a lone tree file: the node itself refuses them."""
+    with pytest.raises(SpecErrors) as info:
+        load(registry, write({"t.yaml": f"Sync: {{barrier: b, parties: {parties}, child: Succeed}}"}))
+    (error,) = info.value.errors
+    assert error.message == "'parties' is 'auto' or a list of agent names"
+    assert (error.location.line, error.location.col) == (1, 20)
+
+
 def test_a_sync_last_in_a_reactive_sequence_is_fine(write, registry):
     reactive = "Sequence: {memory: false, children: [Succeed, {Sync: {barrier: a, child: Succeed}}]}"
     other = "Sync: {barrier: a, child: Succeed}"
