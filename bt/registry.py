@@ -17,7 +17,7 @@ import importlib.util
 import inspect
 import os
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -226,22 +226,31 @@ def _load_sim_plugins(module: Any, source: str) -> None:
         raise PluginError(str(exc)) from exc
 
 
-def _leaf_classes(provided: Any, source: str) -> Iterable[type]:
+def provided_classes(provided: Any, listing: str, wanted: Callable[[type], bool]) -> list[type] | None:
+    """The classes an entry point or plugin module provides, or None when it provides something else.
+
+    A module gives its ``listing`` attribute (e.g. ``LEAVES``) when it has one, else the classes it defines
+    that ``wanted`` accepts; a class is itself; a callable is called; a list or tuple is taken as it is.
+    """
     if inspect.ismodule(provided):
-        if hasattr(provided, "LEAVES"):
-            return list(provided.LEAVES)
-        return [
-            obj
-            for _, obj in inspect.getmembers(provided, inspect.isclass)
-            if obj.__module__ == provided.__name__ and is_leaf_class(obj)
-        ]
+        if hasattr(provided, listing):
+            return list(getattr(provided, listing))
+        return [obj for _, obj in inspect.getmembers(provided, inspect.isclass)
+                if obj.__module__ == provided.__name__ and wanted(obj)]
     if inspect.isclass(provided):
         return [provided]
     if callable(provided):
         return list(provided())
     if isinstance(provided, (list, tuple)):
         return list(provided)
-    raise PluginError(f"{source}: provides {type(provided).__name__}, expected leaf classes")
+    return None
+
+
+def _leaf_classes(provided: Any, source: str) -> Iterable[type]:
+    classes = provided_classes(provided, "LEAVES", is_leaf_class)
+    if classes is None:
+        raise PluginError(f"{source}: provides {type(provided).__name__}, expected leaf classes")
+    return classes
 
 
 _default: Registry | None = None

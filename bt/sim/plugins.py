@@ -19,6 +19,7 @@ import importlib.metadata
 import inspect
 from typing import Any
 
+from bt.registry import provided_classes
 from bt.sim.robots import ROBOT_MODELS
 from bt.sim.robots.base import Robot
 from bt.sim.scenes import SCENES
@@ -34,18 +35,10 @@ class SimPluginError(RuntimeError):
 
 
 def _classes(provided: Any, base: type, listing: str) -> list[type]:
-    if inspect.ismodule(provided):
-        if hasattr(provided, listing):
-            return list(getattr(provided, listing))
-        return [obj for _, obj in inspect.getmembers(provided, inspect.isclass)
-                if obj.__module__ == provided.__name__ and issubclass(obj, base) and obj is not base]
-    if inspect.isclass(provided):
-        return [provided]
-    if callable(provided):
-        return list(provided())
-    if isinstance(provided, (list, tuple)):
-        return list(provided)
-    raise SimPluginError(f"provides {type(provided).__name__}, expected classes")
+    classes = provided_classes(provided, listing, lambda obj: issubclass(obj, base) and obj is not base)
+    if classes is None:
+        raise SimPluginError(f"provides {type(provided).__name__}, expected classes")
+    return classes
 
 
 def register_robot(cls: type, source: str = "") -> None:
