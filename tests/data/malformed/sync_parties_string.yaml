@@ -1,5 +1,5 @@
 # 'parties' is 'auto' or a list; a single name is a mistake.
-# expect: 8:7 'parties' is 'auto' or a list of agent names
+# expect: 8:27 'parties' is 'auto' or a list of agent names
 # path: a/Sync[go]
 world: none
 agents:
